@@ -1285,4 +1285,34 @@
     <origin rpy="0 0 0" xyz="0.05 0 0.02"/>
   </joint>
   <link name="chest_contact"/>
+
+  <!-- crawlgait contact frames: the two lower front corners of the torso box (x = 0.05 m,
+       y = +-0.06 m, z = -0.075 m), the belly edge the prone trunk rests on when tilted head up -->
+  <joint name="chest_bottom_left_joint" type="fixed">
+    <parent link="torso"/>
+    <child link="chest_bottom_left"/>
+    <origin rpy="0 0 0" xyz="0.05 0.06 -0.075"/>
+  </joint>
+  <link name="chest_bottom_left"/>
+  <joint name="chest_bottom_right_joint" type="fixed">
+    <parent link="torso"/>
+    <child link="chest_bottom_right"/>
+    <origin rpy="0 0 0" xyz="0.05 -0.06 -0.075"/>
+  </joint>
+  <link name="chest_bottom_right"/>
+  <!-- crawlgait contact frames: the centres of the hip spheres (radius 0.04 m; in the LHip and
+       RHip links at z = -0.005 m), which carry a prone trunk tilted head up by more than about
+       22 deg -->
+  <joint name="l_hip_contact_joint" type="fixed">
+    <parent link="LHip"/>
+    <child link="l_hip_contact"/>
+    <origin rpy="0 0 0" xyz="0 0 -0.005"/>
+  </joint>
+  <link name="l_hip_contact"/>
+  <joint name="r_hip_contact_joint" type="fixed">
+    <parent link="RHip"/>
+    <child link="r_hip_contact"/>
+    <origin rpy="0 0 0" xyz="0 0 -0.005"/>
+  </joint>
+  <link name="r_hip_contact"/>
 </robot>

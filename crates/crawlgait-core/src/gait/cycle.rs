@@ -2,33 +2,37 @@
 //!
 //! # Segments
 //!
-//! A cycle starts and ends lying on chest and knees (Fig. 14, upper left), toes at world x = 0:
+//! A cycle starts and ends in the set-down resting pose `B` (toes and forearms on the floor, the
+//! trunk resting on the lower front edge of the torso, see [`resting`]), toes at world x = 0:
 //!
-//! 1. `reach` (open chain, carried by chest and knee caps): the body lies still; the toes are
-//!    lifted by `lift_clearance_m` and carried forward along an arc (the tibia-foot chain about
-//!    the knee, seed 4.1-4.7) to the toe position of the next extension pose, `D` ahead; the
-//!    elbows, held `lift_clearance_m` above the floor, come down in the second half to the floor
-//!    point of the lying pose (the humerus-forearm chain about the shoulder).
-//! 2. `raise` (transition, carried by toes and forearms, both fixed on the floor): a closed-chain
-//!    motion ([`closed_chain_configuration`]) from the lying pose (the closed-chain pose of the
-//!    same elbow distance whose knee caps and chest touch the floor) to the extension pose.
-//! 3. `stroke` (closed chain, toes and forearms fixed): the optimized splines
+//! 1. `legs_forward` (open chain, carried by the trunk edge and the forearms): the toes are
+//!    lifted by `lift_clearance_m` and carried forward by `D` along an arc (the tibia-foot chain
+//!    about the knee, seed 4.1-4.7, the thigh turning to the hip angle of the raise pose).
+//! 2. `arms_forward` (open chain, carried by the trunk edge and the toes): the forearms are lifted
+//!    and carried forward to the floor points of the raise pose `A` while the trunk turns about
+//!    its resting edge (which stays where it is) from `B`'s tilt to `A`'s.
+//! 3. `raise` (transition, toes and forearms fixed): a closed-chain motion
+//!    ([`closed_chain_configuration`]) from `A` to the extension pose.
+//! 4. `stroke` (closed chain, toes and forearms fixed): the optimized splines
 //!    `[theta3(t), theta4(t), alpha(t)]` from extension (`alpha_start`) to compression
 //!    (`alpha_end`), carrying the body forward.
-//! 4. `set_down` (transition, carried by the toes, which stay fixed): the forearms are lifted
-//!    `lift_clearance_m` off the floor first (alpha rises), then the body is lowered onto chest
-//!    and knees, to the lying pose shifted by `D`.
+//! 5. `set_down` (transition, toes and forearms fixed): closed chain from compression to `B`,
+//!    the trunk lowered onto its edge.
 //!
-//! The last frame is the first moved by `D` = [`Cycle::forward_distance_m`] in x, with equal
-//! joints (to rounding), so cycles chain.
+//! `D` = [`Cycle::forward_distance_m`] is how far the trunk's resting edge lies further forward
+//! in `B` than in `A` (both with the toes at the same place); the last frame is the first moved
+//! by `D` in x, with equal joints (to rounding), so cycles chain.
 //!
-//! Why the forearms must leave the floor in `set_down`: with the forearm flat on the floor the
-//! elbow lies on the circle of radius `l5` about the shoulder at the forearm's height, so for a
-//! lying body (chest on the floor) there is a single elbow floor point. If the forearms stayed on
-//! the floor whenever the body moves, the body would gain nothing per cycle. The body therefore
-//! advances while the forearms are in the air: it is lowered onto the chest with the toes fixed.
-//! That part is not statically carried at the front (the seed does not say how its Nao went from
-//! compression to lying); the contacts listed for it are the toes.
+//! Why the trunk turns while the forearms are in the air: with a forearm flat on the floor, the
+//! elbow lies on the circle of radius `l5` about the shoulder at the forearm's height, so a body
+//! at rest has a single floor point per forearm, and forearms put down again without the body
+//! having moved would land where they were. The trunk's tilt sets the shoulder height and with it
+//! that point. On the Nao at the Table 1 elbow distance, every resting pose within the joint
+//! limits has the centre of mass 1.7 to 2.6 cm ahead of the trunk's resting edge, so
+//! `arms_forward`, carried by that edge and the toes alone, is not statically stable: the checks
+//! report it (the minimum stability margin). It is the one part of the cycle that leans on the
+//! robot's dynamics (the trunk tipping forward onto its edge by its own weight, less than 15 deg);
+//! every other segment is carried by toes and forearms or by the trunk and forearms.
 //!
 //! # Timing
 //!
@@ -36,11 +40,12 @@
 //! transition is continuous in position and velocity. The stroke is time-warped by the quintic
 //! `s(u) = 10u^3 - 15u^4 + 6u^5` (`t = T s(u)`): the statics are quasi-static, so the warp keeps
 //! the poses and their torques. The cycle duration defaults to `D / target_speed_m_s`; the
-//! segments other than the stroke share what remains (reach 40 %, raise 30 %, set down 30 %, at
-//! least `min_segment_s` each). A segment in which a joint would exceed its URDF velocity limit
+//! segments other than the stroke share what remains (legs forward 20 %, arms forward 25 %,
+//! raise 30 %, set down 25 %, at least `min_segment_s` each). A segment in which a joint would exceed its URDF velocity limit
 //! is slowed to the slowest necessary duration (reported in [`Cycle::segments`]).
 
 mod body_state;
+mod resting;
 
 use serde::{Deserialize, Serialize};
 
@@ -49,13 +54,34 @@ use super::spline::{GaitParameterization, Parameterization};
 use crate::export::{PhaseSpan, Trajectory};
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::closed_chain_configuration;
+use crate::kinematics::forward::frame_placement;
 use crate::kinematics::open_chain::OpenChainBranch;
 use crate::model::{RobotModel, Workspace};
 use crate::{Error, Result};
-use body_state::{BodyState, knee_axis_frames, solve_lying_pose};
+use body_state::BodyState;
+use resting::{RestingChoice, resting_pose};
+
+/// The number of segments of a cycle.
+const SEGMENTS: usize = 5;
 
 /// The segment names, in cycle order.
-pub const SEGMENT_NAMES: [&str; 4] = ["reach", "raise", "stroke", "set_down"];
+pub const SEGMENT_NAMES: [&str; SEGMENTS] = [
+    "arms_forward",
+    "legs_forward",
+    "raise",
+    "stroke",
+    "set_down",
+];
+
+/// Shares of the cycle time besides the stroke, per segment (the stroke's entry unused).
+const SHARES: [f64; SEGMENTS] = [0.25, 0.2, 0.3, 0.0, 0.25];
+
+/// The frames on the trunk whose points rest on the floor, by name (the embedded Nao's two lower
+/// front corners of the torso box); the robot's chest frame when it has neither.
+const TRUNK_EDGE_FRAMES: [&str; 2] = ["chest_bottom_left", "chest_bottom_right"];
+
+/// The frames at the centres of the hip spheres, which carry a trunk tilted further head up.
+const HIP_FRAMES: [&str; 2] = ["l_hip_contact", "r_hip_contact"];
 
 /// Settings of [`build_cycle`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -170,28 +196,32 @@ fn smooth(u: f64) -> f64 {
     u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
 }
 
-/// `smooth` of `u` mapped from `[a, b]` to `[0, 1]`.
-fn smooth_window(u: f64, a: f64, b: f64) -> f64 {
-    smooth((u - a) / (b - a))
-}
-
 /// Everything the segments are built from.
 struct Plan {
     parameterization: GaitParameterization,
     params: Vec<f64>,
-    /// Lying pose parameters (closed chain, chest and knees down).
-    lying: [f64; 3],
+    /// The raise pose `A` (resting, before the raise).
+    rest_a: [f64; 3],
+    /// The set-down pose `B` (resting, after the set down).
+    rest_b: [f64; 3],
     /// Extension parameters.
     extension: [f64; 3],
-    /// The lying state at the start (toes at 0).
+    /// Compression parameters.
+    compression: [f64; 3],
+    /// `B` with the toes at 0: the first frame.
     start: BodyState,
-    /// The lying state at the raise (toes at D).
-    lying_state: BodyState,
-    /// The compression state (toes at D).
-    compression: BodyState,
-    /// The set-down end (start shifted by D).
-    end: BodyState,
+    /// `A` with the toes at `D`: the end of `arms_forward`.
+    raised: BodyState,
+    /// How the trunk turns from `B`'s tilt to `A`'s while the arms move forward.
+    rock: Rock,
+    /// Planar elbow heights of `B` and `A` (m).
+    elbow_heights: [f64; 2],
     branch: OpenChainBranch,
+    /// The bends of the raise and of the set down (see [`transition_bend`]).
+    bends: [[f64; 3]; 2],
+    /// The legs' swing in `legs_forward`: planar leg angles at its start and end, and the lift
+    /// added as `lift * 4 s (1 - s)`.
+    leg_swing: [[f64; 3]; 3],
     step: f64,
     contacts: Contacts,
 }
@@ -199,10 +229,18 @@ struct Plan {
 struct Contacts {
     toes: Vec<ActiveContact>,
     forearms: Vec<ActiveContact>,
-    chest_knees: Vec<ActiveContact>,
+    trunk_edge: Vec<ActiveContact>,
+    /// The hip spheres' centres with their radii (none when the robot lacks the frames).
+    hips: Vec<ActiveContact>,
 }
 
-fn contacts(model: &CrawlModel) -> Result<Contacts> {
+impl Contacts {
+    fn closed_chain(&self) -> Vec<ActiveContact> {
+        [self.toes.clone(), self.forearms.clone()].concat()
+    }
+}
+
+fn contacts(model: &CrawlModel) -> Contacts {
     let point = |frame: usize, radius_m: f64| ActiveContact { frame, radius_m };
     let f = &model.frames;
     let toes = f.toes.iter().flatten().map(|&id| point(id, 0.0)).collect();
@@ -212,18 +250,262 @@ fn contacts(model: &CrawlModel) -> Result<Contacts> {
         .flatten()
         .map(|&id| point(id, model.geometry.elbow_height))
         .collect();
-    let (knees, knee_radius) = knee_axis_frames(model)?;
-    let chest_knees = vec![
-        point(f.chest, 0.0),
-        point(knees[0], knee_radius),
-        point(knees[1], knee_radius),
-    ];
-    Ok(Contacts {
+    let edge: Vec<ActiveContact> = TRUNK_EDGE_FRAMES
+        .iter()
+        .filter_map(|name| model.robot.frame_id(name).ok())
+        .map(|id| point(id, 0.0))
+        .collect();
+    let trunk_edge = if edge.is_empty() {
+        vec![point(f.chest, 0.0)]
+    } else {
+        edge
+    };
+    let hips = HIP_FRAMES
+        .iter()
+        .filter_map(|name| model.robot.frame_id(name).ok())
+        .filter_map(|id| sphere_radius_at(&model.robot, id).map(|r| point(id, r)))
+        .collect();
+    Contacts {
         toes,
         forearms,
-        chest_knees,
+        trunk_edge,
+        hips,
+    }
+}
+
+/// The radius of the sphere collision shape centred on frame `id`, if there is one.
+fn sphere_radius_at(robot: &RobotModel, id: usize) -> Option<f64> {
+    let frame = robot.frame(id);
+    robot.collisions().iter().find_map(|c| match c.shape {
+        crate::model::Shape::Sphere { radius }
+            if c.body == frame.body
+                && (c.placement.translation.vector - frame.placement.translation.vector).norm()
+                    < 1e-9 =>
+        {
+            Some(radius)
+        }
+        _ => None,
     })
 }
+
+/// The sagittal point `[x, z]` (world) of a support set: the mean of its frames' origins.
+fn support_point(model: &CrawlModel, ws: &Workspace, set: &[ActiveContact]) -> [f64; 2] {
+    let mut sum = [0.0; 2];
+    for c in set {
+        let p = frame_placement(&model.robot, ws, c.frame)
+            .translation
+            .vector;
+        sum[0] += p.x;
+        sum[1] += p.z;
+    }
+    let n = set.len().max(1) as f64;
+    [sum[0] / n, sum[1] / n]
+}
+
+/// The bend added to the closed-chain transition from `from` to `to` (parameters, toes at 0) as
+/// `bend * 4 s (1 - s)`: none if the straight path keeps every joint within its limits and the
+/// body above the floor, else the smallest bend of theta3 or theta4 (2.5 deg steps) that does;
+/// the least bad candidate when none does.
+fn transition_bend(
+    model: &CrawlModel,
+    ws: &mut Workspace,
+    from: [f64; 3],
+    to: [f64; 3],
+) -> [f64; 3] {
+    let mut q = vec![0.0; model.robot.nq()];
+    let mut best: Option<(f64, [f64; 3])> = None;
+    for k in 0..=24 {
+        let size = crate::units::deg_to_rad(2.5 * f64::from((k + 1) / 2))
+            * if k % 2 == 0 { 1.0 } else { -1.0 };
+        for axis in [0, 1] {
+            let mut bend = [0.0; 3];
+            bend[axis] = size;
+            let mut shortfall: f64 = 0.0;
+            for i in 0..=20 {
+                let s = f64::from(i) / 20.0;
+                let p = bent(from, to, bend, s);
+                if closed_chain_configuration(model, ws, p, 0.0, &mut q).is_err() {
+                    shortfall = f64::INFINITY;
+                    break;
+                }
+                let (low, _) =
+                    crate::kinematics::crawl_pose::collision_height_range(&model.robot, ws);
+                shortfall = shortfall.max(max_limit_excess(model, &q)).max(-low - 1e-9);
+            }
+            if shortfall <= 0.0 {
+                return bend;
+            }
+            if best.is_none_or(|b| shortfall < b.0) {
+                best = Some((shortfall, bend));
+            }
+            if k == 0 {
+                break;
+            }
+        }
+    }
+    best.map_or([0.0; 3], |b| b.1)
+}
+
+/// The largest excess of any joint of `q` over its limits (rad).
+fn max_limit_excess(model: &CrawlModel, q: &[f64]) -> f64 {
+    (0..q.len())
+        .map(|j| crate::kinematics::crawl_pose::limit_excess(&model.robot, j, q[j]))
+        .fold(0.0, f64::max)
+}
+
+/// The lift added to the legs' joint-space swing from `from` to `to` (planar leg angles) with the
+/// body of `body`: the smallest bend of the knee (or else of the hip) that keeps every joint
+/// within its limits, no shape in the floor and the toes at least half of `lift_clearance_m`
+/// above the floor at mid-swing; the least bad candidate when none does.
+fn leg_lift(
+    model: &CrawlModel,
+    ws: &mut Workspace,
+    body: &BodyState,
+    branch: OpenChainBranch,
+    from: [f64; 3],
+    to: [f64; 3],
+    lift_clearance_m: f64,
+) -> Result<[f64; 3]> {
+    let mut q = vec![0.0; model.robot.nq()];
+    let toes: Vec<usize> = model.frames.toes.iter().flatten().copied().collect();
+    let mut best: Option<(f64, [f64; 3])> = None;
+    for k in 0..=24 {
+        let size = 0.05 * f64::from((k + 1) / 2) * if k % 2 == 0 { 1.0 } else { -1.0 };
+        for axis in [1, 2] {
+            let mut lift = [0.0; 3];
+            lift[axis] = size;
+            // Shortfall: the worst of limit excess (rad), depth in the floor and toe height
+            // below the target (m); 0 when the candidate is good.
+            let mut shortfall: f64 = 0.0;
+            for i in 0..=20 {
+                let s = f64::from(i) / 20.0;
+                let target = 0.5 * lift_clearance_m * 4.0 * s * (1.0 - s);
+                let mut state = *body;
+                state.legs = Some(bent(from, to, lift, s));
+                state.configuration(model, ws, branch, &mut q)?;
+                let (low, _) =
+                    crate::kinematics::crawl_pose::collision_height_range(&model.robot, ws);
+                let toe = toes
+                    .iter()
+                    .map(|&f| frame_placement(&model.robot, ws, f).translation.vector.z)
+                    .fold(f64::INFINITY, f64::min);
+                shortfall = shortfall
+                    .max(max_limit_excess(model, &q))
+                    .max(-low - 1e-9)
+                    .max(target - toe);
+            }
+            if shortfall <= 0.0 {
+                return Ok(lift);
+            }
+            if best.is_none_or(|b| shortfall < b.0) {
+                best = Some((shortfall, lift));
+            }
+            if k == 0 {
+                break;
+            }
+        }
+    }
+    Ok(best.map_or([0.0; 3], |b| b.1))
+}
+
+/// The trunk's turn from the set-down pose `B` to the raise pose's tilt, resting on the floor
+/// without slipping: rolling on the hip spheres (when `B` rests on them) until the trunk's edge
+/// touches, then turning about that edge. Sagittal plane, world coordinates, toes at 0.
+#[derive(Debug, Clone, Copy)]
+struct Rock {
+    /// The trunk angle at which the edge touches (`B`'s own when `B` rests on the edge).
+    trunk_at_edge: f64,
+    /// `B`'s hip sphere centre and radius (unused when `B` rests on the edge).
+    sphere_center: [f64; 2],
+    sphere_radius: f64,
+    /// The hip point when the edge touches.
+    hip_at_edge: [f64; 2],
+    /// The edge point, fixed from then on.
+    pivot: [f64; 2],
+}
+
+/// `p` turned by `angle` about `center`.
+fn turn_about(p: [f64; 2], center: [f64; 2], angle: f64) -> [f64; 2] {
+    let (sin, cos) = angle.sin_cos();
+    let r = [p[0] - center[0], p[1] - center[1]];
+    [
+        center[0] + cos * r[0] - sin * r[1],
+        center[1] + sin * r[0] + cos * r[1],
+    ]
+}
+
+impl Rock {
+    fn new(
+        model: &CrawlModel,
+        ws: &mut Workspace,
+        contacts: &Contacts,
+        start: &BodyState,
+        trunk_a: f64,
+    ) -> Self {
+        // `ws` holds B's configuration (toes at 0).
+        let edge = support_point(model, ws, &contacts.trunk_edge);
+        let on_edge = Self {
+            trunk_at_edge: start.trunk,
+            sphere_center: [0.0; 2],
+            sphere_radius: 0.0,
+            hip_at_edge: start.hip,
+            pivot: edge,
+        };
+        if contacts.hips.is_empty() || edge[1] < 1e-6 {
+            return on_edge;
+        }
+        let center = support_point(model, ws, &contacts.hips);
+        let radius = contacts.hips[0].radius_m;
+        let rolled = |trunk: f64, p: [f64; 2]| {
+            let angle = trunk - start.trunk;
+            let moved = [center[0] - radius * angle, center[1]];
+            let q = turn_about(p, center, angle);
+            [q[0] + moved[0] - center[0], q[1]]
+        };
+        // Bisection on the trunk angle for the edge's height 0 (above at B, below at A's tilt).
+        let (mut hi, mut lo) = (start.trunk, trunk_a);
+        if rolled(lo, edge)[1] > 0.0 {
+            return on_edge;
+        }
+        for _ in 0..100 {
+            let mid = 0.5 * (hi + lo);
+            if rolled(mid, edge)[1] > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let trunk_at_edge = 0.5 * (hi + lo);
+        Self {
+            trunk_at_edge,
+            sphere_center: center,
+            sphere_radius: radius,
+            hip_at_edge: rolled(trunk_at_edge, start.hip),
+            pivot: rolled(trunk_at_edge, edge),
+        }
+    }
+
+    /// The hip point for the trunk angle `trunk` between `B`'s and `A`'s, and whether the
+    /// trunk rests on the hips (else on the edge).
+    fn hip(&self, start: &BodyState, trunk: f64) -> ([f64; 2], bool) {
+        let rolling = self.sphere_radius > 0.0
+            && (trunk - self.trunk_at_edge) * (start.trunk - self.trunk_at_edge) > 0.0;
+        if rolling {
+            let angle = trunk - start.trunk;
+            let q = turn_about(start.hip, self.sphere_center, angle);
+            ([q[0] - self.sphere_radius * angle, q[1]], true)
+        } else {
+            let hip = turn_about(self.hip_at_edge, self.pivot, trunk - self.trunk_at_edge);
+            (hip, false)
+        }
+    }
+}
+
+/// How far from the extension's alpha (toward compression) the raise pose may lie (rad, 10 deg).
+const RAISE_ALPHA_SPAN_RAD: f64 = 0.174_532_925_199_432_95;
+/// How far from the compression's alpha (toward extension) the set-down pose may lie (rad,
+/// 30 deg).
+const SET_DOWN_ALPHA_SPAN_RAD: f64 = 0.523_598_775_598_298_8;
 
 fn plan(
     model: &CrawlModel,
@@ -237,85 +519,102 @@ fn plan(
     let duration = parameterization.duration_s();
     let (extension, _) = parameterization.evaluate(params, 0.0)?;
     let (compression, _) = parameterization.evaluate(params, duration)?;
-    let (planar_c, _) = closed_chain_configuration(model, ws, compression, 0.0, &mut q)?;
-    let state_c = BodyState::from_closed_chain(model, &planar_c, compression[2], 0.0, &q);
-    let branch = state_c.leg_branch(model, &planar_c)?;
-    // The lying pose: theta4 searched around the extension's for the least joint-limit excess
-    // over the lying pose and the set-down pose of the same body (toes D further back), and
-    // the depth of any collision shape below the floor.
-    let mut best: Option<(f64, [f64; 3], BodyState, f64)> = None;
-    let mut last_error = None;
-    for k in -6i32..=6 {
-        let theta4 = extension[1] + crate::units::deg_to_rad(5.0 * f64::from(k));
-        let candidate = solve_lying_pose(
-            model,
-            ws,
-            theta4,
-            extension[0],
-            crate::units::deg_to_rad(-15.0),
-        )
-        .and_then(|lying| {
-            let (planar_l, _) = closed_chain_configuration(model, ws, lying, 0.0, &mut q)?;
-            let state_l = BodyState::from_closed_chain(model, &planar_l, lying[2], 0.0, &q);
-            // Score: joint-limit excess (rad) plus 10 rad per metre of body below the floor.
-            let below = |ws: &Workspace| {
-                let (low, _) =
-                    crate::kinematics::crawl_pose::collision_height_range(&model.robot, ws);
-                10.0 * (-low).max(0.0)
-            };
-            let mut excess = max_limit_excess(model, &q) + below(ws);
-            let step = settings
-                .step_length_m
-                .unwrap_or(state_c.hip[0] - state_l.hip[0]);
-            let mut down = state_l.shifted(step);
-            down.toe = [0.0, 0.0];
-            down.configuration(model, ws, branch, &mut q)?;
-            excess = excess.max(max_limit_excess(model, &q) + below(ws));
-            Ok((lying, state_l, step, excess))
-        });
-        match candidate {
-            Ok((lying, state_l, step, excess)) => {
-                let better = best.as_ref().is_none_or(|b| excess < b.3 - 1e-9);
-                if better {
-                    best = Some((step, lying, state_l, excess));
-                }
-            }
-            Err(e) => last_error = Some(e),
-        }
-    }
-    let Some((step, lying, state_l, _)) = best else {
-        return Err(last_error.unwrap_or_else(|| Error::Solver {
-            what: "the lying pose".into(),
-            message: "no candidate".into(),
-        }));
+    let contacts = contacts(model);
+    // A near the extension's alpha (searched toward compression) resting on the trunk's edge,
+    // B near the compression's (searched toward extension) on the edge or the hips.
+    let as_points = |set: &[ActiveContact]| -> Vec<(usize, f64)> {
+        set.iter().map(|c| (c.frame, c.radius_m)).collect()
     };
-    // The forearms held lift_clearance_m above the floor with the body lying.
-    let shoulder = state_l.shoulder(model);
-    let l5 = model.geometry.lengths[4];
-    let sine = (model.geometry.elbow_height + settings.lift_clearance_m - shoulder[1]) / l5;
-    if sine.abs() >= 1.0 {
-        return Err(Error::invalid_parameter(
-            "lift_clearance_m",
-            settings.lift_clearance_m,
-            "the lying robot cannot lift its elbows that high",
-        ));
+    let mut supports = vec![as_points(&contacts.trunk_edge)];
+    if !contacts.hips.is_empty() {
+        supports.push(as_points(&contacts.hips));
     }
-    let mut start = state_l.shifted(step);
-    start.toe = [0.0, 0.0];
-    start.alpha = sine.asin();
+    let toward_compression = (compression[2] - extension[2]).signum();
+    let rest_a = resting_pose(
+        model,
+        ws,
+        &supports,
+        &[0],
+        extension[2],
+        toward_compression * RAISE_ALPHA_SPAN_RAD,
+        RestingChoice::Rearmost,
+    )?
+    .parameters;
+    let rest_b = resting_pose(
+        model,
+        ws,
+        &supports,
+        &[0, 1],
+        compression[2],
+        -toward_compression * SET_DOWN_ALPHA_SPAN_RAD,
+        RestingChoice::Foremost,
+    )?
+    .parameters;
+    let (planar_a, _) = closed_chain_configuration(model, ws, rest_a, 0.0, &mut q)?;
+    let edge_a = support_point(model, ws, &contacts.trunk_edge);
+    let state_a = BodyState::from_closed_chain(model, &planar_a, rest_a[2], 0.0, &q);
+    let branch = state_a.leg_branch(model, &planar_a)?;
+    let (planar_b, _) = closed_chain_configuration(model, ws, rest_b, 0.0, &mut q)?;
+    let start = BodyState::from_closed_chain(model, &planar_b, rest_b[2], 0.0, &q);
+    if start.leg_branch(model, &planar_b)? != branch {
+        return Err(Error::Solver {
+            what: "the crawl cycle".into(),
+            message: "the legs of the raise and set-down poses lie on different branches of \
+                      the tibia-foot chain"
+                .into(),
+        });
+    }
+    let rock = Rock::new(model, ws, &contacts, &start, state_a.trunk);
+    let step = rock.pivot[0] - edge_a[0];
+    if step <= 0.0 {
+        return Err(Error::Solver {
+            what: "the crawl cycle".into(),
+            message: format!(
+                "the set-down pose's trunk edge is not ahead of the raise pose's (by {step} m): \
+                 the gait would not advance"
+            ),
+        });
+    }
+    let raised = state_a.shifted(step);
+    let mut swing_start = raised;
+    swing_start.thigh = raised.trunk + (start.thigh - start.trunk);
+    swing_start.toe = [0.0, 0.0];
+    let from = swing_start.leg_angles(model, branch)?;
+    let to = raised.leg_angles(model, branch)?;
+    let lift = leg_lift(
+        model,
+        ws,
+        &raised,
+        branch,
+        from,
+        to,
+        settings.lift_clearance_m,
+    )?;
     Ok(Plan {
         parameterization: *parameterization,
         params: params.to_vec(),
-        lying,
+        rest_a,
+        rest_b,
         extension,
+        compression,
         start,
-        lying_state: state_l.shifted(step),
-        compression: state_c.shifted(step),
-        end: start.shifted(step),
+        raised,
+        rock,
+        elbow_heights: [planar_b.points[5][1], planar_a.points[5][1]],
         branch,
+        leg_swing: [from, to, lift],
+        bends: [
+            transition_bend(model, ws, rest_a, extension),
+            transition_bend(model, ws, compression, rest_b),
+        ],
         step,
-        contacts: contacts(model)?,
+        contacts,
     })
+}
+
+/// `a + (b - a) w + bend 4 w (1 - w)`, componentwise.
+fn bent(a: [f64; 3], b: [f64; 3], bend: [f64; 3], w: f64) -> [f64; 3] {
+    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * w + bend[i] * 4.0 * w * (1.0 - w))
 }
 
 impl Plan {
@@ -334,59 +633,59 @@ impl Plan {
         Vec<ActiveContact>,
     )> {
         let c = &self.contacts;
-        let closed = || [c.toes.clone(), c.forearms.clone()].concat();
+        let s = smooth(u);
+        let lift = settings.lift_clearance_m * 4.0 * s * (1.0 - s);
+        // The hip angle (thigh against trunk) of B, held while the trunk turns.
+        let hip_angle = self.start.thigh - self.start.trunk;
         match k {
             0 => {
-                let s = smooth(u);
-                let toe = [
-                    self.step * s,
-                    settings.lift_clearance_m * 4.0 * s * (1.0 - s),
-                ];
-                let state =
-                    self.start
-                        .blend(&self.lying_state, 0.0, toe, smooth_window(u, 0.5, 1.0), 1.0);
+                let trunk = self.start.trunk + (self.raised.trunk - self.start.trunk) * s;
+                let (hip, on_hips) = self.rock.hip(&self.start, trunk);
+                let mut state = self.start.blend(&self.raised, 0.0, self.start.toe, 0.0, s);
+                state.trunk = trunk;
+                state.hip = hip;
+                state.thigh = state.trunk + hip_angle;
+                let shoulder = state.shoulder(model);
+                let [z_b, z_a] = self.elbow_heights;
+                let elbow_z = z_b + (z_a - z_b) * s + lift;
+                let l5 = model.geometry.lengths[4];
+                state.alpha = ((elbow_z - shoulder[1]) / l5).clamp(-1.0, 1.0).asin();
                 let base = state.configuration(model, ws, self.branch, q)?;
-                Ok((base, PhaseKind::OpenChain, c.chest_knees.clone()))
+                let trunk_support = if on_hips { &c.hips } else { &c.trunk_edge };
+                let edge = [trunk_support.clone(), c.toes.clone()].concat();
+                Ok((base, PhaseKind::OpenChain, edge))
             }
             1 => {
-                let s = smooth(u);
-                let p: [f64; 3] = std::array::from_fn(|i| {
-                    self.lying[i] + (self.extension[i] - self.lying[i]) * s
-                });
-                let (_, base) = closed_chain_configuration(model, ws, p, self.step, q)?;
-                Ok((base, PhaseKind::Transition, closed()))
+                let mut state = self.raised;
+                let [from, to, leg_lift] = self.leg_swing;
+                state.legs = Some(bent(from, to, leg_lift, s));
+                let base = state.configuration(model, ws, self.branch, q)?;
+                let edge = [c.trunk_edge.clone(), c.forearms.clone()].concat();
+                Ok((base, PhaseKind::OpenChain, edge))
             }
             2 => {
-                let t = self.parameterization.duration_s() * smooth(u);
+                let p = bent(self.rest_a, self.extension, self.bends[0], s);
+                let (_, base) = closed_chain_configuration(model, ws, p, self.step, q)?;
+                Ok((base, PhaseKind::Transition, c.closed_chain()))
+            }
+            3 => {
+                let t = self.parameterization.duration_s() * s;
                 let (p, _) = self.parameterization.evaluate(&self.params, t)?;
                 let (_, base) = closed_chain_configuration(model, ws, p, self.step, q)?;
-                Ok((base, PhaseKind::ClosedChain, closed()))
+                Ok((base, PhaseKind::ClosedChain, c.closed_chain()))
             }
             _ => {
-                let state = self.compression.blend(
-                    &self.end,
-                    smooth_window(u, 0.25, 1.0),
-                    self.compression.toe,
-                    smooth_window(u, 0.0, 0.75),
-                    smooth(u),
-                );
-                let base = state.configuration(model, ws, self.branch, q)?;
-                Ok((base, PhaseKind::Transition, c.toes.clone()))
+                let p = bent(self.compression, self.rest_b, self.bends[1], s);
+                let (_, base) = closed_chain_configuration(model, ws, p, self.step, q)?;
+                Ok((base, PhaseKind::Transition, c.closed_chain()))
             }
         }
     }
 }
 
-/// The largest excess of any joint of `q` over its limits (rad).
-fn max_limit_excess(model: &CrawlModel, q: &[f64]) -> f64 {
-    (0..q.len())
-        .map(|j| crate::kinematics::crawl_pose::limit_excess(&model.robot, j, q[j]))
-        .fold(0.0, f64::max)
-}
-
 /// Frames per segment for `durations` at `rate` (at least 2 each).
-fn frame_counts(durations: &[f64; 4], rate: f64) -> [usize; 4] {
-    let mut n = [0; 4];
+fn frame_counts(durations: &[f64; SEGMENTS], rate: f64) -> [usize; SEGMENTS] {
+    let mut n = [0; SEGMENTS];
     for (k, d) in durations.iter().enumerate() {
         n[k] = ((d * rate - 1e-9).ceil() as usize).max(2);
     }
@@ -398,7 +697,7 @@ fn sample(
     ws: &mut Workspace,
     plan: &Plan,
     settings: &CycleSettings,
-    counts: [usize; 4],
+    counts: [usize; SEGMENTS],
 ) -> Result<Vec<MotionFrame>> {
     let dt = 1.0 / settings.rate_hz;
     let total: usize = counts.iter().sum();
@@ -406,7 +705,7 @@ fn sample(
     let mut q = vec![0.0; model.robot.nq()];
     let mut index = 0usize;
     for (k, &n) in counts.iter().enumerate() {
-        let last = k == 3;
+        let last = k == SEGMENTS - 1;
         for i in 0..(n + usize::from(last)) {
             let u = i as f64 / n as f64;
             let (base, phase, contacts) = plan.pose(model, ws, settings, k, u, &mut q)?;
@@ -428,9 +727,9 @@ fn sample(
 fn peak_velocity_fractions(
     robot: &RobotModel,
     frames: &[MotionFrame],
-    counts: [usize; 4],
-) -> [f64; 4] {
-    let mut peaks = [0.0f64; 4];
+    counts: [usize; SEGMENTS],
+) -> [f64; SEGMENTS] {
+    let mut peaks = [0.0f64; SEGMENTS];
     let mut start = 0;
     for (k, &n) in counts.iter().enumerate() {
         for i in start..start + n {
@@ -480,27 +779,29 @@ pub fn build_cycle(
         .cycle_duration_s
         .unwrap_or(plan.step / settings.target_speed_m_s);
     let rest = cycle - stroke;
-    if settings.cycle_duration_s.is_some() && rest < 3.0 * settings.min_segment_s {
+    if settings.cycle_duration_s.is_some() && rest < (SEGMENTS - 1) as f64 * settings.min_segment_s
+    {
         return Err(Error::invalid_parameter(
             "cycle_duration_s",
             cycle,
             format!(
-                "leaves {rest:.3} s besides the {stroke:.3} s stroke; reach, raise and set down \
+                "leaves {rest:.3} s besides the {stroke:.3} s stroke; the four other segments \
                  need at least {} s each (min_segment_s)",
                 settings.min_segment_s
             ),
         ));
     }
     let share = |w: f64| (w * rest).max(settings.min_segment_s);
-    let mut durations = [share(0.4), share(0.3), stroke, share(0.3)];
-    let mut slowdown = [1.0; 4];
+    let mut durations: [f64; SEGMENTS] = std::array::from_fn(|k| share(SHARES[k]));
+    durations[3] = stroke;
+    let mut slowdown = [1.0; SEGMENTS];
     let mut counts = frame_counts(&durations, settings.rate_hz);
     let mut frames = sample(model, &mut ws, &plan, settings, counts)?;
     let mut peaks = peak_velocity_fractions(&model.robot, &frames, counts);
     if settings.respect_velocity_limits {
         for _ in 0..4 {
             let mut changed = false;
-            for k in 0..4 {
+            for k in 0..SEGMENTS {
                 if peaks[k] > 1.0 {
                     // Rest-to-rest: speeds scale with 1 / duration. Margin for the sampling.
                     let factor = peaks[k] * 1.02;
@@ -518,9 +819,9 @@ pub fn build_cycle(
         }
     }
     let dt = 1.0 / settings.rate_hz;
-    let mut segments = Vec::with_capacity(4);
+    let mut segments = Vec::with_capacity(SEGMENTS);
     let mut start = 0usize;
-    for k in 0..4 {
+    for k in 0..SEGMENTS {
         segments.push(SegmentSpan {
             name: SEGMENT_NAMES[k].to_string(),
             phase: frames[start].phase,

@@ -1,5 +1,4 @@
-//! The sagittal body state the cycle's open-chain and transition segments are built from, and the
-//! lying pose (chest and knees on the floor) the closed chain is set down into.
+//! The sagittal body state the cycle's open-chain segments are built from.
 //!
 //! A [`BodyState`] is the planar projection of the whole robot in world coordinates: the trunk
 //! angle and hip point place the root ([`CrawlModel::root_placement`]), the thigh angle places the
@@ -17,13 +16,12 @@ use std::f64::consts::PI;
 
 use nalgebra::IsometryMatrix3;
 
+use crate::Result;
 use crate::kinematics::closed_chain::ClosedChainPose;
 use crate::kinematics::crawl_model::CrawlModel;
-use crate::kinematics::crawl_pose::closed_chain_configuration;
-use crate::kinematics::forward::{forward_kinematics, frame_placement};
+use crate::kinematics::forward::forward_kinematics;
 use crate::kinematics::open_chain::{OpenChain, OpenChainBranch};
 use crate::model::Workspace;
-use crate::{Error, Result};
 
 /// The planar state of the whole body (see the module documentation). World x-z, metres, rad.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,6 +38,9 @@ pub(crate) struct BodyState {
     pub alpha: f64,
     /// Per side: shoulder roll, elbow yaw, elbow roll, wrist yaw (0 when there is no wrist).
     pub arm: [[f64; 4]; 2],
+    /// Planar leg angles `[theta2, theta3, theta4]` (ankle, knee, hip) that replace the leg
+    /// the thigh angle and toe point give, when set.
+    pub legs: Option<[f64; 3]>,
 }
 
 impl BodyState {
@@ -77,6 +78,7 @@ impl BodyState {
             toe,
             alpha: lerp(self.alpha, other.alpha, w_alpha),
             arm,
+            legs: None,
         }
     }
 
@@ -126,6 +128,7 @@ impl BodyState {
             toe: [toe_x, 0.0],
             alpha,
             arm,
+            legs: None,
         }
     }
 
@@ -154,6 +157,21 @@ impl BodyState {
         OpenChain::new(self.knee(model), l2, l1)
     }
 
+    /// The planar leg angles `[theta2, theta3, theta4]` (ankle, knee, hip) of the thigh angle and
+    /// the toe point (the tibia-foot chain about the knee on `branch`). Errors when the toe is out
+    /// of the leg's reach.
+    pub fn leg_angles(&self, model: &CrawlModel, branch: OpenChainBranch) -> Result<[f64; 3]> {
+        let [up, down] = self.leg_chain(model)?.inverse(self.toe)?;
+        let leg = if branch == OpenChainBranch::ElbowUp {
+            up
+        } else {
+            down
+        };
+        let tibia = leg.theta1 + PI; // ankle -> knee
+        let foot = leg.theta1 + leg.theta2 + PI; // toe -> ankle
+        Ok([tibia - foot, self.thigh - tibia, self.trunk - self.thigh])
+    }
+
     /// Fills `q` (model order, fixed joints from the template, mimic enforced), runs forward
     /// kinematics into `ws` and returns the root placement. Errors when the toe is out of the
     /// leg's reach or a value is not finite.
@@ -164,20 +182,11 @@ impl BodyState {
         branch: OpenChainBranch,
         q: &mut [f64],
     ) -> Result<IsometryMatrix3<f64>> {
-        let [up, down] = self.leg_chain(model)?.inverse(self.toe)?;
-        let leg = if branch == OpenChainBranch::ElbowUp {
-            up
-        } else {
-            down
+        let legs = match self.legs {
+            Some(legs) => legs,
+            None => self.leg_angles(model, branch)?,
         };
-        let tibia = leg.theta1 + PI; // ankle -> knee
-        let foot = leg.theta1 + leg.theta2 + PI; // toe -> ankle
-        let theta = [
-            tibia - foot,
-            self.thigh - tibia,
-            self.trunk - self.thigh,
-            self.alpha - self.trunk,
-        ];
+        let theta = [legs[0], legs[1], legs[2], self.alpha - self.trunk];
         q.copy_from_slice(&model.template);
         for (i, &value) in theta.iter().enumerate() {
             let joint_value = model.planar_to_joint(i, value);
@@ -201,87 +210,4 @@ impl BodyState {
         forward_kinematics(&model.robot, ws, &base, q);
         Ok(base)
     }
-}
-
-/// The round knee: the frame at the knee axis (the tibia body's frame) and the knee cap radius
-/// (the distance of the knee contact frame from that axis), per side.
-pub(crate) fn knee_axis_frames(model: &CrawlModel) -> Result<([usize; 2], f64)> {
-    let robot = &model.robot;
-    let mut frames = [0; 2];
-    let mut radius: f64 = 0.0;
-    for (side, frame) in frames.iter_mut().enumerate() {
-        let contact = robot.frame(model.frames.knees[side]);
-        *frame = robot.frame_id(&robot.bodies()[contact.body].name)?;
-        radius = radius.max(contact.placement.translation.vector.norm());
-    }
-    Ok((frames, radius))
-}
-
-/// Heights above the floor (m) of the knee axis minus the knee radius and of the chest contact,
-/// for the closed-chain pose `parameters` (toe at x = 0).
-fn lying_residual(
-    model: &CrawlModel,
-    ws: &mut Workspace,
-    q: &mut [f64],
-    parameters: [f64; 3],
-    knee_radius: f64,
-) -> Result<[f64; 2]> {
-    let (planar, _) = closed_chain_configuration(model, ws, parameters, 0.0, q)?;
-    let chest = frame_placement(&model.robot, ws, model.frames.chest)
-        .translation
-        .vector
-        .z;
-    Ok([planar.points[2][1] - knee_radius, chest])
-}
-
-/// The closed-chain pose (toe at x = 0, the model's elbow distance) with the knee caps and the
-/// chest on the floor: `theta4` held at `theta4`, `(theta3, alpha)` found by Newton's method
-/// from `(theta3_guess, alpha_guess)` (finite-difference Jacobian). Returns the parameters.
-///
-/// (With theta3 held instead, the two heights depend on theta4 and alpha almost alike and the
-/// Jacobian is nearly singular; the knee angle moves the knee much more than the chest.)
-pub(crate) fn solve_lying_pose(
-    model: &CrawlModel,
-    ws: &mut Workspace,
-    theta4: f64,
-    theta3_guess: f64,
-    alpha_guess: f64,
-) -> Result<[f64; 3]> {
-    let (_, knee_radius) = knee_axis_frames(model)?;
-    let mut q = vec![0.0; model.robot.nq()];
-    let mut x = [theta3_guess, alpha_guess];
-    let failure = |message: String| Error::Solver {
-        what: "the lying pose (chest and knees on the floor, toes and elbows placed)".into(),
-        message,
-    };
-    for _ in 0..50 {
-        let r = lying_residual(model, ws, &mut q, [x[0], theta4, x[1]], knee_radius)
-            .map_err(|e| failure(e.to_string()))?;
-        if r[0].abs().max(r[1].abs()) < 1e-12 {
-            return Ok([x[0], theta4, x[1]]);
-        }
-        let h = 1e-7;
-        let mut jacobian = [[0.0; 2]; 2];
-        for k in 0..2 {
-            let mut xh = x;
-            xh[k] += h;
-            let rh = lying_residual(model, ws, &mut q, [xh[0], theta4, xh[1]], knee_radius)
-                .map_err(|e| failure(e.to_string()))?;
-            jacobian[0][k] = (rh[0] - r[0]) / h;
-            jacobian[1][k] = (rh[1] - r[1]) / h;
-        }
-        let det = jacobian[0][0] * jacobian[1][1] - jacobian[0][1] * jacobian[1][0];
-        if det.abs() < 1e-14 {
-            return Err(failure("singular Jacobian".into()));
-        }
-        let dx0 = (jacobian[1][1] * r[0] - jacobian[0][1] * r[1]) / det;
-        let dx1 = (jacobian[0][0] * r[1] - jacobian[1][0] * r[0]) / det;
-        // Damped step: at most 10 degrees at a time.
-        let scale = (0.17 / dx0.abs().max(dx1.abs())).min(1.0);
-        x[0] -= scale * dx0;
-        x[1] -= scale * dx1;
-    }
-    Err(failure(
-        "Newton's method did not converge in 50 steps".into(),
-    ))
 }

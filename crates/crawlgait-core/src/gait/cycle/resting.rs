@@ -1,0 +1,304 @@
+//! The resting poses the cycle passes through: closed-chain poses (toes and forearms on the floor,
+//! the model's elbow distance) whose trunk also rests on the floor.
+//!
+//! Why not the seed's "chest and knees" pose: on the Nao, with toes, forearms, chest and knee caps
+//! all on the floor at the Table 1 elbow distance, the toes sit so close to the knees that
+//! AnklePitch is 0.23 to 0.45 rad beyond its -1.189 rad limit, whatever the hip angle (measured
+//! over hip angles -60..30 deg). Lifting the knees frees the legs: with the trunk resting on the
+//! lower front edge of the torso (the trunk tilted head up by 13 to 27 deg) there are poses
+//! within every joint limit for alpha from about -40 to -85 deg.
+//!
+//! A resting pose is found at a given alpha by scanning (theta3, theta4) on a 2.5 deg grid, then
+//! solving theta3 by bisection so that the lowest point of the trunk's collision shapes is
+//! exactly on the floor; of the candidates within the joint limits whose other shapes clear the
+//! floor, the one with the best [`RestingPose::score`] is kept.
+
+use crate::kinematics::crawl_model::CrawlModel;
+use crate::kinematics::crawl_pose::{
+    LIMIT_TOLERANCE, closed_chain_configuration, collision_height_range_of, limit_excess,
+};
+use crate::kinematics::forward::frame_placement;
+use crate::model::Workspace;
+use crate::units::deg_to_rad;
+use crate::{Error, Result};
+
+/// The scanned theta3 range (deg, min, max) and theta4 range; 2.5 deg steps.
+const THETA3_RANGE_DEG: (f64, f64) = (-30.0, 90.0);
+const THETA4_RANGE_DEG: (f64, f64) = (-45.0, 40.0);
+const SCAN_STEP_DEG: f64 = 2.5;
+/// The theta4 step (deg): finer, since the resting poses crowd against the hip's limit.
+const THETA4_STEP_DEG: f64 = 1.25;
+/// How close to the floor (m) the points of a support set must be: a tenth of the checks'
+/// contact tolerance.
+const EDGE_CONTACT_TOLERANCE_M: f64 = 1e-5;
+/// Scales of the score: 1 cm of clearance counts as much as 0.05 rad of joint-limit margin.
+/// The least score a resting pose must have: 2 mm of clearance and 0.01 rad of limit margin.
+const MIN_SCORE: f64 = 0.2;
+const CLEARANCE_SCALE_M: f64 = 0.01;
+const MARGIN_SCALE_RAD: f64 = 0.05;
+
+/// A resting pose: its parameters and how well it clears the floor and the limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RestingPose {
+    /// `[theta3, theta4, alpha]` (rad).
+    pub parameters: [f64; 3],
+    /// Lowest point of the shapes other than the trunk's and the contact links' (m).
+    pub clearance_m: f64,
+    /// The smaller of the clearance over 1 cm and the joints' limit margin over 0.05 rad: the
+    /// candidate with the largest is kept.
+    pub score: f64,
+    /// Which of the support sets touches the floor (the first when several do).
+    pub support: usize,
+    /// The mean x of that set's points, toes at x = 0 (m).
+    pub contact_x_m: f64,
+}
+
+/// What a candidate pose scores: trunk height, other shapes' lowest point, limit excess.
+struct Heights {
+    trunk: f64,
+    /// Per support set: the height of its highest point (m) and the mean x of its points.
+    supports: Vec<(f64, f64)>,
+    others: f64,
+    excess: f64,
+    /// The smallest distance of a moving joint from its limits (rad).
+    margin: f64,
+}
+
+struct Evaluator<'a> {
+    model: &'a CrawlModel,
+    ws: &'a mut Workspace,
+    q: Vec<f64>,
+    trunk_bodies: Vec<usize>,
+    contact_bodies: Vec<usize>,
+    /// The sets of points the trunk may rest on: `(frame, radius below it)`; in a resting pose
+    /// every point of one set touches the floor.
+    supports: Vec<Vec<(usize, f64)>>,
+    moving: Vec<usize>,
+}
+
+impl Evaluator<'_> {
+    fn heights(&mut self, parameters: [f64; 3]) -> Option<Heights> {
+        closed_chain_configuration(self.model, self.ws, parameters, 0.0, &mut self.q).ok()?;
+        let robot = &self.model.robot;
+        let (trunk, _) =
+            collision_height_range_of(robot, self.ws, |b| self.trunk_bodies.contains(&b));
+        let (others, _) = collision_height_range_of(robot, self.ws, |b| {
+            !self.trunk_bodies.contains(&b) && !self.contact_bodies.contains(&b)
+        });
+        let supports = self
+            .supports
+            .iter()
+            .map(|set| {
+                let mut high = f64::NEG_INFINITY;
+                let mut x = 0.0;
+                for &(f, radius) in set {
+                    let p = frame_placement(robot, self.ws, f).translation.vector;
+                    high = high.max(p.z - radius);
+                    x += p.x / set.len() as f64;
+                }
+                (high, x)
+            })
+            .collect();
+        let excess = (0..self.q.len())
+            .map(|j| limit_excess(robot, j, self.q[j]))
+            .fold(0.0, f64::max);
+        let margin = self
+            .moving
+            .iter()
+            .map(|&j| {
+                let l = robot.joints()[j].limits;
+                (self.q[j] - l.lower).min(l.upper - self.q[j])
+            })
+            .fold(f64::INFINITY, f64::min);
+        Some(Heights {
+            trunk,
+            supports,
+            others,
+            excess,
+            margin,
+        })
+    }
+}
+
+/// The bodies rigid with the trunk in the crawl: the chest frame's body and every body joined to
+/// it only by joints the crawl does not move (the head, the pelvis and hip blocks of the Nao).
+pub(crate) fn trunk_bodies(model: &CrawlModel) -> Vec<usize> {
+    let robot = &model.robot;
+    let moving = model.moving_joints();
+    let chest = robot.frame(model.frames.chest).body;
+    let mut rigid = vec![false; robot.bodies().len()];
+    rigid[chest] = true;
+    // Parents come before children: one pass down the tree, then one up to the root.
+    for (b, body) in robot.bodies().iter().enumerate() {
+        if let Some(j) = body.parent_joint {
+            let joint = &robot.joints()[j];
+            if rigid[joint.parent_body] && !moving.contains(&j) {
+                rigid[b] = true;
+            }
+        }
+    }
+    (0..rigid.len()).filter(|&b| rigid[b]).collect()
+}
+
+/// The bodies that carry the toe and forearm contacts (their shapes touch the floor by design).
+fn contact_bodies(model: &CrawlModel) -> Vec<usize> {
+    let robot = &model.robot;
+    let f = &model.frames;
+    let mut bodies: Vec<usize> = f
+        .toes
+        .iter()
+        .flatten()
+        .chain(f.forearms.iter().flatten())
+        .map(|&id| robot.frame(id).body)
+        .collect();
+    // The hands beyond the forearms lie on the floor with them.
+    let forearm_bodies = bodies.clone();
+    for (b, body) in robot.bodies().iter().enumerate() {
+        let parent = body.parent_joint.map(|j| robot.joints()[j].parent_body);
+        if parent.is_some_and(|p| forearm_bodies.contains(&p)) {
+            bodies.push(b);
+        }
+    }
+    bodies.sort_unstable();
+    bodies.dedup();
+    bodies
+}
+
+/// Every resting pose at `alpha` (one per theta4 of the scan and crossing).
+fn resting_poses_at(eval: &mut Evaluator<'_>, alpha: f64, out: &mut Vec<RestingPose>) {
+    let d = deg_to_rad;
+    let n3 = ((THETA3_RANGE_DEG.1 - THETA3_RANGE_DEG.0) / SCAN_STEP_DEG).round() as usize;
+    let n4 = ((THETA4_RANGE_DEG.1 - THETA4_RANGE_DEG.0) / THETA4_STEP_DEG).round() as usize;
+    for i4 in 0..=n4 {
+        let theta4 = d(THETA4_RANGE_DEG.0 + THETA4_STEP_DEG * i4 as f64);
+        let mut previous: Option<(f64, f64)> = None;
+        for i3 in 0..=n3 {
+            let theta3 = d(THETA3_RANGE_DEG.0 + SCAN_STEP_DEG * i3 as f64);
+            let Some(h) = eval.heights([theta3, theta4, alpha]) else {
+                previous = None;
+                continue;
+            };
+            if let Some((t_prev, z_prev)) = previous {
+                if (z_prev > 0.0) != (h.trunk > 0.0) {
+                    if let Some(pose) = refine(eval, theta4, alpha, t_prev, z_prev, theta3) {
+                        out.push(pose);
+                    }
+                }
+            }
+            previous = Some((theta3, h.trunk));
+        }
+    }
+}
+
+/// Bisection on theta3 in `[a, b]` for the trunk's lowest point on the floor; the pose if it is
+/// within the limits and the other shapes clear the floor.
+fn refine(
+    eval: &mut Evaluator<'_>,
+    theta4: f64,
+    alpha: f64,
+    mut a: f64,
+    z_a: f64,
+    mut b: f64,
+) -> Option<RestingPose> {
+    let sign_a = z_a > 0.0;
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        let h = eval.heights([m, theta4, alpha])?;
+        if (h.trunk > 0.0) == sign_a {
+            a = m;
+        } else {
+            b = m;
+        }
+        if (b - a).abs() < 1e-13 {
+            break;
+        }
+    }
+    // The end whose trunk point is on or just above the floor.
+    let theta3 = if sign_a { a } else { b };
+    let h = eval.heights([theta3, theta4, alpha])?;
+    let support = h
+        .supports
+        .iter()
+        .position(|&(high, _)| high < EDGE_CONTACT_TOLERANCE_M)?;
+    let ok = h.excess <= LIMIT_TOLERANCE && h.others > 0.0 && h.trunk > -1e-9;
+    ok.then_some(RestingPose {
+        parameters: [theta3, theta4, alpha],
+        clearance_m: h.others,
+        score: (h.others / CLEARANCE_SCALE_M).min(h.margin / MARGIN_SCALE_RAD),
+        support,
+        contact_x_m: h.supports[support].1,
+    })
+}
+
+/// Which resting pose [`resting_pose`] keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RestingChoice {
+    /// The trunk edge furthest back (the raise pose: the most room for the stroke).
+    Rearmost,
+    /// The trunk edge furthest forward (the set-down pose).
+    Foremost,
+}
+
+/// The resting pose for alphas from `alpha` to `alpha + span` (rad; either sign), in 1 deg
+/// steps: of the poses whose [`RestingPose::score`] is at least [`MIN_SCORE`], the rearmost or
+/// foremost. Errors when there is none: the message says where it looked.
+pub(crate) fn resting_pose(
+    model: &CrawlModel,
+    ws: &mut Workspace,
+    supports: &[Vec<(usize, f64)>],
+    allowed_supports: &[usize],
+    alpha: f64,
+    span: f64,
+    choice: RestingChoice,
+) -> Result<RestingPose> {
+    let mut eval = Evaluator {
+        model,
+        ws,
+        q: vec![0.0; model.robot.nq()],
+        trunk_bodies: trunk_bodies(model),
+        contact_bodies: contact_bodies(model),
+        supports: supports.to_vec(),
+        moving: model.moving_joints(),
+    };
+    let step = deg_to_rad(1.0) * span.signum();
+    let count = (span.abs() / step.abs()).floor() as usize;
+    let mut poses = Vec::new();
+    for k in 0..=count {
+        resting_poses_at(&mut eval, alpha + step * k as f64, &mut poses);
+    }
+    let key = |p: &RestingPose| match choice {
+        RestingChoice::Rearmost => -p.contact_x_m,
+        RestingChoice::Foremost => p.contact_x_m,
+    };
+    if std::env::var("CRAWLGAIT_DEBUG_RESTING").is_ok() {
+        for p in &poses {
+            eprintln!(
+                "{choice:?} alpha {:.1} t3 {:.1} t4 {:.1} x {:.4} score {:.3} clearance {:.4} support {}",
+                p.parameters[2].to_degrees(),
+                p.parameters[0].to_degrees(),
+                p.parameters[1].to_degrees(),
+                p.contact_x_m,
+                p.score,
+                p.clearance_m,
+                p.support
+            );
+        }
+    }
+    let best = poses
+        .iter()
+        .filter(|p| p.score >= MIN_SCORE && allowed_supports.contains(&p.support))
+        .max_by(|a, b| key(a).total_cmp(&key(b)));
+    if let Some(pose) = best {
+        return Ok(*pose);
+    }
+    Err(Error::Solver {
+        what: "a resting pose (toes and forearms on the floor, the trunk resting on it, every \
+               joint within its limits)"
+            .into(),
+        message: format!(
+            "none for alpha from {:.1} to {:.1} deg",
+            crate::units::rad_to_deg(alpha),
+            crate::units::rad_to_deg(alpha + step * count as f64)
+        ),
+    })
+}
