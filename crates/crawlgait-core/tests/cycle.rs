@@ -160,7 +160,9 @@ fn joint_motion_is_continuous_in_position_and_velocity() {
 fn active_contacts_are_on_the_floor_and_closed_chain_contacts_do_not_move() {
     let model = nao();
     let cycle = cycle();
-    let mut previous: Option<(String, Vec<Point3<f64>>, Vec<usize>, f64)> = None;
+    /// Segment, contact points, contact frames and trunk pitch of the previous frame.
+    type Previous = (String, Vec<Point3<f64>>, Vec<usize>, f64);
+    let mut previous: Option<Previous> = None;
     let rolling_frames: Vec<usize> = ["l_hip_contact", "r_hip_contact"]
         .iter()
         .map(|n| model.robot.frame_id(n).unwrap())
