@@ -23,7 +23,7 @@ pub enum Command {
     /// Optimize the closed-chain phase: nominal and optimized torque cost and violations.
     Optimize(OptimizeCommand),
     /// The main job: table, optimization and outputs into a folder, with a summary.
-    Run(RunCommand),
+    Run(Box<RunCommand>),
     /// Compute one full-body closed-chain crawl pose from (theta3, theta4, alpha).
     Pose(PoseArgs),
     /// Measure the speed of the pipeline's stages on this machine.
@@ -124,24 +124,94 @@ pub struct OptimizeCommand {
     pub json: bool,
 }
 
-/// `crawlgait run`.
+/// `crawlgait run`. Every setting is an `Option` here: unset flags leave the value of the config
+/// file (or the default) alone. Each flag's key is in `crate::config::FLAG_KEYS`.
 #[derive(Debug, Args)]
 pub struct RunCommand {
-    /// The robot.
-    #[command(flatten)]
-    pub model: CrawlModelChoice,
+    /// Settings file (TOML; see examples/crawlgait.toml). Flags given override its keys.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// An embedded robot name (`nao`) or a path to a URDF file (default nao).
+    #[arg(long)]
+    pub robot: Option<String>,
+    /// The robot profile: `nao` (embedded) or a path to a TOML file. Defaults to `nao` for the
+    /// embedded Nao; required when --robot is a URDF path.
+    #[arg(long, value_name = "nao|PATH.toml")]
+    pub profile: Option<String>,
+    /// Horizontal toe-to-elbow distance d_e in metres (default: the middle of the interval over
+    /// which the whole Table 1 grid is reachable with the body above the floor).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub elbow_distance: Option<f64>,
     /// Grid and statics.
     #[command(flatten)]
     pub table: TableArgs,
-    /// Gait and cost.
-    #[command(flatten)]
-    pub gait: GaitArgs,
-    /// ga or cmaes.
-    #[arg(long, default_value = "cmaes")]
-    pub optimizer: String,
-    /// RNG seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Spline parameterization: seed12 (the seed's, default), code9 (the original code's) or
+    /// spline.
+    #[arg(long)]
+    pub parameterization: Option<String>,
+    /// alpha at the start of the closed-chain phase (deg, default -45). The seed's -30 deg puts
+    /// the Nao's AnklePitch beyond its limit for every (theta3, theta4) of the table.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub alpha_start: Option<f64>,
+    /// alpha at the end (deg, default -88); the seed's -90 deg needs ElbowRoll beyond its
+    /// -88.5 deg limit.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub alpha_end: Option<f64>,
+    /// Duration T of the closed-chain phase (s, default 1).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub duration: Option<f64>,
+    /// Samples of the trapezoidal rule over [0, T] (default 101).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Cost weights of the ankle, knee, hip and shoulder pitch squared torques, `A,K,H,S`
+    /// (default 1,1,1,5).
+    #[arg(long, value_name = "A,K,H,S", allow_hyphen_values = true)]
+    pub torque_weights: Option<String>,
+    /// C_v, the cost penalty per second of violation (default 1e5).
+    #[arg(long, allow_negative_numbers = true)]
+    pub violation_constant: Option<f64>,
+    /// Whether every joint must stay within its URDF limits in the cost (default true).
+    #[arg(long, value_name = "true|false")]
+    pub joint_limits: Option<bool>,
+    /// ga or cmaes (default cmaes).
+    #[arg(long)]
+    pub optimizer: Option<String>,
+    /// RNG seed (default 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Stop the optimizer after about this many cost evaluations (default 100000).
+    #[arg(long)]
+    pub max_evaluations: Option<u64>,
+    /// Duration of the closed-chain stroke in the cycle (s; default the parameterization's T).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub stroke_duration: Option<f64>,
+    /// Duration of the whole cycle (s; default forward distance / target speed).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub cycle_duration: Option<f64>,
+    /// Speed the default cycle duration aims at (m/s, default 0.0435).
+    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
+    pub target_speed: Option<f64>,
+    /// Sample rate of the cycle and its exports (Hz, default 50: NAOqi's motion loop).
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
+    pub rate: Option<f64>,
+    /// How high toes and forearms are lifted when they move (m, default 0.02).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub lift_clearance: Option<f64>,
+    /// The shortest reach, raise or set-down segment (s, default 0.3).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub min_segment: Option<f64>,
+    /// Forward distance per cycle (m; default the hips' advance over the stroke).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub step_length: Option<f64>,
+    /// Whether to slow a segment whose joints would exceed their velocity limits (default true).
+    #[arg(long, value_name = "true|false")]
+    pub respect_velocity_limits: Option<bool>,
+    /// Export formats, comma-separated: json, csv, naoqi, ros2, webots (default all).
+    #[arg(long, value_name = "F,F")]
+    pub formats: Option<String>,
+    /// Number of cycles exported (default 1).
+    #[arg(long)]
+    pub cycles: Option<usize>,
     /// Output folder (default: a new `crawlgait-out-N` folder in the working directory).
     #[arg(long)]
     pub out: Option<PathBuf>,

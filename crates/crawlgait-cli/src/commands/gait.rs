@@ -111,14 +111,20 @@ pub fn summary(c: &CheckedCycle) -> String {
     s
 }
 
-/// Writes every format into `dir` (`cycle.<ext>`); robot formats only when the checks pass.
-pub fn write_exports(robot: &RobotModel, c: &CheckedCycle, dir: &Path) -> Result<Vec<String>> {
+/// Writes `checks.json` and each of `formats` into `dir` (`cycle.<ext>`); a format whose
+/// validation fails (e.g. a joint beyond its limit) is refused and reported.
+pub fn write_exports(
+    robot: &RobotModel,
+    c: &CheckedCycle,
+    dir: &Path,
+    formats: &[ExportFormat],
+) -> Result<Vec<String>> {
     let bounds = joint_bounds(robot);
     let mut written = Vec::new();
     let report = serde_json::to_string_pretty(&c.report)?;
     crawlgait_core::io::write_atomic(&dir.join("checks.json"), report.as_bytes())?;
     written.push("checks.json".to_string());
-    for format in ExportFormat::ALL {
+    for &format in formats {
         let path = dir.join(format!("cycle.{}", format.extension()));
         match export(&c.trajectory, &bounds, format, &path) {
             Ok(()) => written.push(

@@ -1,13 +1,15 @@
-//! `crawlgait run`: the main job. Builds the torque table, designs the gait, writes everything
-//! into an output folder, and prints a summary.
+//! `crawlgait run`: the main job. Resolves the settings (defaults < `--config` file < flags),
+//! builds the torque table, designs the gait, writes everything into an output folder with the
+//! settings it used (`settings.toml`), and prints a summary.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 
 use super::{optimize, setup};
-use crate::args::RunCommand;
+use crate::args::{CrawlModelChoice, RobotChoice, RunCommand};
+use crate::config::{Resolved, RunConfig, resolve};
 
 fn new_output_folder() -> Result<PathBuf> {
     for n in 1..10_000 {
@@ -19,36 +21,91 @@ fn new_output_folder() -> Result<PathBuf> {
     anyhow::bail!("no free crawlgait-out-N folder name in the working directory")
 }
 
+/// A robot or profile given as a file is recorded by its absolute path, so that the settings
+/// file repeats the run from any working directory; names (`nao`) stay as they are.
+fn absolute_if_file(spec: &str) -> String {
+    let path = Path::new(spec);
+    if path.is_file() {
+        if let Ok(absolute) = std::fs::canonicalize(path) {
+            return absolute.to_string_lossy().into_owned();
+        }
+    }
+    spec.to_string()
+}
+
 /// Runs the command.
 pub fn run(args: &RunCommand) -> Result<()> {
     let started = Instant::now();
+    let resolved: Resolved = resolve(args)?;
+    let settings = &resolved.config;
     let dir = match &args.out {
         Some(d) => d.clone(),
         None => new_output_folder()?,
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating the output folder {dir:?}"))?;
-    let (model, interval) = setup::crawl_model(&args.model)?;
+    let choice = CrawlModelChoice {
+        robot: RobotChoice {
+            robot: settings.robot.robot.clone(),
+        },
+        profile: settings.robot.profile.clone(),
+        elbow_distance: settings.robot.elbow_distance_m,
+    };
+    let loaded = super::load_crawl_model(&choice).with_context(|| {
+        format!(
+            "the robot from {}, {} and {}",
+            resolved.origins.of("robot.robot"),
+            resolved.origins.of("robot.profile"),
+            resolved.origins.of("robot.elbow_distance_m")
+        )
+    })?;
+    let model = &loaded.model;
+    let grid = settings.grid()?;
+    let statics = setup::statics_settings_from(
+        model,
+        settings.statics.friction_coefficient,
+        &settings.statics.joint_weights,
+    )
+    .with_context(|| {
+        format!(
+            "the statics settings from {} and {}",
+            resolved.origins.of("statics.friction_coefficient"),
+            resolved.origins.of("statics.joint_weights")
+        )
+    })?;
+    // Everything resolved: record it before the work, so that a failed run can be repeated too.
+    let mut used: RunConfig = settings.clone();
+    used.robot.robot = absolute_if_file(&loaded.robot_spec);
+    used.robot.profile = Some(absolute_if_file(&loaded.profile_spec));
+    used.robot.elbow_distance_m = Some(loaded.elbow_distance());
+    used.statics.joint_weights = model
+        .robot
+        .joints()
+        .iter()
+        .zip(&statics.joint_weights)
+        .map(|(joint, &w)| (joint.name.clone(), w))
+        .collect();
+    let settings_path = dir.join("settings.toml");
+    super::write_file(&settings_path, used.to_settings_toml()?.as_bytes())?;
+
     let table_started = Instant::now();
-    let table = setup::build_table(&model, &args.table, false)?;
+    let table = setup::build_table_with(model, &grid, &statics, false)?;
     let table_time = table_started.elapsed();
     super::table::write(&table, &dir.join("torque-table.csv"))?;
     super::table::write(&table, &dir.join("torque-table.bin"))?;
-    let cost = setup::cost_model(&model, &table, &args.gait)?;
-    // A bounded budget keeps the main job to seconds; `crawlgait optimize` runs to convergence.
-    let outcome = optimize::design(&cost, &args.optimizer, args.seed, Some(100_000), false)?;
+    let cost = setup::cost_model_from(model, &table, &settings.cost)?;
+    let outcome = optimize::design(
+        &cost,
+        &settings.optimizer.kind,
+        settings.optimizer.seed,
+        Some(settings.optimizer.max_evaluations),
+        false,
+    )?;
     let mut value = optimize::outcome_json(&cost, &outcome);
     let mut text = optimize::outcome_text(&cost, &outcome);
-    optimize::add_exact_check(&model, &cost, &outcome, &mut value, &mut text)?;
-    value["settings"] = serde_json::json!({
-        "robot": args.model.robot.robot, "profile": args.model.profile, "elbow_distance_m": model.chain.elbow_distance,
-        "reachable_elbow_distance_m": interval.map(|(a, b)| [a, b]),
-        "parameterization": args.gait.parameterization, "alpha_start_deg": args.gait.alpha_start,
-        "alpha_end_deg": args.gait.alpha_end, "duration_s": args.gait.duration, "samples": args.gait.samples,
-        "optimizer": args.optimizer, "seed": args.seed,
-    });
+    optimize::add_exact_check(model, &cost, &outcome, &mut value, &mut text)?;
+    value["settings"] = serde_json::to_value(&used)?;
     let gait_path = dir.join("gait.json");
-    crawlgait_core::io::write_atomic(&gait_path, serde_json::to_string_pretty(&value)?.as_bytes())
-        .with_context(|| format!("writing {gait_path:?}"))?;
+    super::write_file(&gait_path, serde_json::to_string_pretty(&value)?.as_bytes())?;
     println!(
         "crawlgait run on {} ({:.1} s in all)",
         model.robot.name(),
@@ -67,14 +124,18 @@ pub fn run(args: &RunCommand) -> Result<()> {
         gait_path.display()
     );
     let checked = super::gait::checked_cycle(
-        &model,
+        model,
         &cost.parameterization,
         &outcome.optimized.result.x,
-        &Default::default(),
-        1,
+        &settings.cycle,
+        settings.export.cycles,
     )?;
     print!("{}", super::gait::summary(&checked));
-    let written = super::gait::write_exports(&model.robot, &checked, &dir)?;
+    let written = super::gait::write_exports(&model.robot, &checked, &dir, &settings.formats()?)?;
     println!("  exports in {}: {}", dir.display(), written.join(", "));
+    println!(
+        "  settings used: {} (repeat with --config)",
+        settings_path.display()
+    );
     Ok(())
 }

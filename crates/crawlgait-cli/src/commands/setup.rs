@@ -1,18 +1,21 @@
 //! Building the library's settings from flags: the crawl model, the table, the cost.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use crawlgait_core::gait::cost::{CostModel, CostSettings};
+use crawlgait_core::gait::cost::CostModel;
 use crawlgait_core::gait::spline::{Code9, GaitParameterization, NaturalSpline, Seed12};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::statics::grid::{Grid3, GridAxis};
 use crawlgait_core::statics::quasi_static::StaticsSettings;
+use crawlgait_core::statics::quasi_static::settings::DEFAULT_FRICTION_COEFFICIENT;
 use crawlgait_core::statics::table::TorqueTable;
 use crawlgait_core::statics::table_builder::build_torque_table;
 use crawlgait_core::units::deg_to_rad;
 
 use crate::args::{CrawlModelChoice, GaitArgs, TableArgs};
+use crate::config::{AxisDeg, CostSection, parse_weights};
 
 /// The crawl model from `--robot`, `--profile` and `--elbow-distance`, with the reachable
 /// interval when the distance was computed.
@@ -23,27 +26,7 @@ pub fn crawl_model(args: &CrawlModelChoice) -> Result<(CrawlModel, Option<(f64, 
 
 /// Parses `MIN:MAX:STEP` in degrees into a grid axis in radians.
 pub fn axis(name: &str, spec: &str) -> Result<GridAxis> {
-    let parts: Vec<&str> = spec.split(':').collect();
-    if parts.len() != 3 {
-        bail!("--{name} {spec:?}: expected MIN:MAX:STEP in degrees, e.g. -5:45:2.5");
-    }
-    let mut v = [0.0; 3];
-    for (k, p) in parts.iter().enumerate() {
-        v[k] = p
-            .trim()
-            .parse::<f64>()
-            .with_context(|| format!("--{name} {spec:?}: {p:?} is not a number"))?;
-        if !v[k].is_finite() {
-            bail!("--{name} {spec:?}: {p:?} is not a finite number");
-        }
-    }
-    let (lo, hi) = (v[0].min(v[1]), v[0].max(v[1]));
-    Ok(GridAxis::from_range_named(
-        name,
-        deg_to_rad(lo),
-        deg_to_rad(hi),
-        deg_to_rad(v[2]),
-    )?)
+    Ok(AxisDeg::parse_flag(&format!("--{name}"), spec)?.to_axis(name)?)
 }
 
 /// The grid from `--theta3`, `--theta4`, `--alpha` (degrees), Table 1 by default.
@@ -72,21 +55,32 @@ pub fn grid(args: &TableArgs) -> Result<Grid3> {
 
 /// The statics settings from `--friction` and `--weights`.
 pub fn statics_settings(model: &CrawlModel, args: &TableArgs) -> Result<StaticsSettings> {
+    let weights = match &args.weights {
+        Some(spec) => parse_weights("--weights", spec)?,
+        None => BTreeMap::new(),
+    };
+    statics_settings_from(
+        model,
+        args.friction.unwrap_or(DEFAULT_FRICTION_COEFFICIENT),
+        &weights,
+    )
+}
+
+/// The statics settings: the robot's defaults with this friction coefficient and these joint
+/// weights (by joint name) in place of the defaults.
+pub fn statics_settings_from(
+    model: &CrawlModel,
+    friction: f64,
+    weights: &BTreeMap<String, f64>,
+) -> Result<StaticsSettings> {
     let mut settings = StaticsSettings::new(&model.robot);
-    if let Some(mu) = args.friction {
-        settings.friction_coefficient = mu;
-    }
-    if let Some(spec) = &args.weights {
-        for item in spec.split(',').filter(|s| !s.trim().is_empty()) {
-            let (name, value) = item
-                .split_once('=')
-                .with_context(|| format!("--weights {item:?}: expected JOINT=WEIGHT"))?;
-            let j = model.robot.joint_id(name.trim())?;
-            settings.joint_weights[j] = value
-                .trim()
-                .parse::<f64>()
-                .with_context(|| format!("--weights {item:?}: {value:?} is not a number"))?;
-        }
+    settings.friction_coefficient = friction;
+    for (name, weight) in weights {
+        let j = model
+            .robot
+            .joint_id(name)
+            .with_context(|| format!("joint weight {name} = {weight}"))?;
+        settings.joint_weights[j] = *weight;
     }
     settings
         .validate(&model.robot)
@@ -98,6 +92,16 @@ pub fn statics_settings(model: &CrawlModel, args: &TableArgs) -> Result<StaticsS
 pub fn build_table(model: &CrawlModel, args: &TableArgs, quiet: bool) -> Result<TorqueTable> {
     let grid = grid(args)?;
     let settings = statics_settings(model, args)?;
+    build_table_with(model, &grid, &settings, quiet)
+}
+
+/// Builds our table on `grid` with `settings`, with a progress bar unless `quiet`.
+pub fn build_table_with(
+    model: &CrawlModel,
+    grid: &Grid3,
+    settings: &StaticsSettings,
+    quiet: bool,
+) -> Result<TorqueTable> {
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -109,10 +113,8 @@ pub fn build_table(model: &CrawlModel, args: &TableArgs, quiet: bool) -> Result<
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let table = build_torque_table(model, &grid, &settings, &|done| {
-        bar.set_position(done as u64)
-    })
-    .context("building the torque table")?;
+    let table = build_torque_table(model, grid, settings, &|done| bar.set_position(done as u64))
+        .context("building the torque table")?;
     bar.finish_and_clear();
     Ok(table)
 }
@@ -130,53 +132,65 @@ pub fn table(
     }
 }
 
-/// The parameterization and cost from the gait flags.
+/// The parameterization and cost from the gait flags (the other cost settings at their
+/// defaults).
 pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> Result<CostModel> {
-    let start = deg_to_rad(args.alpha_start);
-    let end = deg_to_rad(args.alpha_end);
-    if !(args.alpha_start.is_finite() && args.alpha_end.is_finite())
-        || args.alpha_end >= args.alpha_start
-        || args.alpha_start > 0.0
-        || args.alpha_end < -180.0
+    let section = CostSection {
+        parameterization: args.parameterization.clone(),
+        alpha_start_deg: args.alpha_start,
+        alpha_end_deg: args.alpha_end,
+        duration_s: args.duration,
+        samples: args.samples,
+        ..CostSection::default()
+    };
+    cost_model_from(model, table, &section)
+}
+
+/// The parameterization and cost from the `[cost]` settings (alpha in degrees, converted here).
+pub fn cost_model_from(
+    model: &CrawlModel,
+    table: &TorqueTable,
+    section: &CostSection,
+) -> Result<CostModel> {
+    let (alpha_start, alpha_end) = (section.alpha_start_deg, section.alpha_end_deg);
+    let start = deg_to_rad(alpha_start);
+    let end = deg_to_rad(alpha_end);
+    if !(alpha_start.is_finite() && alpha_end.is_finite())
+        || alpha_end >= alpha_start
+        || alpha_start > 0.0
+        || alpha_end < -180.0
     {
         bail!(
-            "--alpha-start {} --alpha-end {}: alpha must decrease from start to end within [-180, 0] degrees",
-            args.alpha_start,
-            args.alpha_end
+            "--alpha-start {alpha_start} --alpha-end {alpha_end}: alpha must decrease from start to end within [-180, 0] degrees"
         );
     }
-    if !(args.duration.is_finite() && args.duration > 0.0) {
-        bail!(
-            "--duration {}: give a positive number of seconds",
-            args.duration
-        );
+    let duration = section.duration_s;
+    if !(duration.is_finite() && duration > 0.0) {
+        bail!("--duration {duration}: give a positive number of seconds");
     }
     let range = |a: &GridAxis| [a.min, a.max()];
-    let parameterization = match args.parameterization.as_str() {
+    let parameterization = match section.parameterization.as_str() {
         "seed12" => GaitParameterization::Seed12(Seed12 {
             alpha_start_rad: start,
             alpha_end_rad: end,
-            duration_s: args.duration,
+            duration_s: duration,
             theta3_range_rad: range(&table.grid.theta3),
             theta4_range_rad: range(&table.grid.theta4),
         }),
         "code9" => GaitParameterization::Code9(Code9 {
             alpha_start_rad: start,
             alpha_end_rad: end,
-            duration_s: args.duration,
+            duration_s: duration,
             ..Code9::default()
         }),
         "spline" => GaitParameterization::NaturalSpline(NaturalSpline {
             alpha_start_rad: start,
             alpha_end_rad: end,
-            duration_s: args.duration,
+            duration_s: duration,
             ..NaturalSpline::default()
         }),
         other => bail!("--parameterization {other:?}: choose seed12, code9 or spline"),
     };
-    let settings = CostSettings {
-        samples: args.samples,
-        ..CostSettings::default()
-    };
-    CostModel::new(model, table, parameterization, settings).context("setting up the cost")
+    CostModel::new(model, table, parameterization, section.to_cost_settings())
+        .context("setting up the cost")
 }
