@@ -1,0 +1,318 @@
+//! `crawlgait run --config`: precedence (defaults < file < flags), the settings written beside
+//! the outputs repeat the run bit for bit, and bad config files exit 2 naming file, key, value.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_crawlgait");
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/crawlgait.toml");
+
+/// A coarse grid and a small budget keep each run to a few seconds.
+const QUICK: [&str; 8] = [
+    "--theta3",
+    "-5:45:10",
+    "--theta4",
+    "-30:15:15",
+    "--alpha",
+    "-90:-30:10",
+    "--max-evaluations",
+    "300",
+];
+
+fn run(args: &[&str]) -> Output {
+    match Command::new(BIN).args(args).output() {
+        Ok(output) => output,
+        Err(e) => panic!("could not run {BIN}: {e}"),
+    }
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn succeed(args: &[&str]) {
+    let output = run(args);
+    assert!(
+        output.status.success(),
+        "{args:?} failed: {}",
+        stderr(&output)
+    );
+}
+
+/// Runs and expects exit code 2, no panic, and every `needles` in the message.
+fn fail(args: &[&str], needles: &[&str]) -> String {
+    let output = run(args);
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "{args:?}: {message}");
+    assert!(!message.contains("panicked"), "{args:?}: {message}");
+    for needle in needles {
+        assert!(
+            message.contains(needle),
+            "{args:?}: message lacks {needle:?}:\n{message}"
+        );
+    }
+    message
+}
+
+/// A scratch folder for one test, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let dir =
+            std::env::temp_dir().join(format!("crawlgait-config-{}-{test}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+    /// Writes `text` to `name` and returns its path.
+    fn file(&self, name: &str, text: &str) -> PathBuf {
+        let path = self.path(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// Every file of a folder by name.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|entry| {
+            let entry = entry.unwrap();
+            (
+                entry.file_name().to_string_lossy().into_owned(),
+                std::fs::read(entry.path()).unwrap(),
+            )
+        })
+        .collect()
+}
+
+fn gait_json(bytes: &[u8]) -> Value {
+    let mut value: Value = serde_json::from_slice(bytes).unwrap();
+    // The one number that is not a function of the settings.
+    value["optimizer"]
+        .as_object_mut()
+        .unwrap()
+        .remove("elapsed_s");
+    value
+}
+
+fn settings(dir: &Path) -> toml::Table {
+    let text = std::fs::read_to_string(dir.join("settings.toml")).unwrap();
+    toml::from_str(&text).unwrap_or_else(|e| panic!("settings.toml: {e}\n{text}"))
+}
+
+fn key<'a>(table: &'a toml::Table, section: &str, field: &str) -> &'a toml::Value {
+    table[section]
+        .as_table()
+        .and_then(|t| t.get(field))
+        .unwrap_or_else(|| panic!("{section}.{field} missing"))
+}
+
+#[test]
+fn a_run_repeated_from_its_settings_file_gives_the_same_bits() {
+    let scratch = Scratch::new("repeat");
+    let (first, second) = (scratch.path("first"), scratch.path("second"));
+    let mut args = vec!["run", "--out", s(&first), "--seed", "3", "--rate", "40"];
+    args.extend_from_slice(&QUICK);
+    succeed(&args);
+    let settings_path = first.join("settings.toml");
+    succeed(&["run", "--config", s(&settings_path), "--out", s(&second)]);
+    let (a, b) = (files(&first), files(&second));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "the two runs wrote different files"
+    );
+    for name in [
+        "settings.toml",
+        "torque-table.bin",
+        "torque-table.csv",
+        "checks.json",
+        "gait.json",
+    ] {
+        assert!(a.contains_key(name), "{name} not written: {:?}", a.keys());
+    }
+    for (name, bytes) in &a {
+        if name == "gait.json" {
+            assert_eq!(gait_json(bytes), gait_json(&b[name]), "gait.json differs");
+        } else {
+            assert!(bytes == &b[name], "{name} differs between the two runs");
+        }
+    }
+    // Every key is resolved, including the defaults, the seed and the computed elbow distance.
+    let used = settings(&first);
+    assert_eq!(key(&used, "optimizer", "seed").as_integer(), Some(3));
+    assert_eq!(key(&used, "optimizer", "kind").as_str(), Some("cmaes"));
+    assert_eq!(key(&used, "robot", "profile").as_str(), Some("nao"));
+    assert!(key(&used, "robot", "elbow_distance_m").as_float().unwrap() > 0.0);
+    assert_eq!(key(&used, "cycle", "rate_hz").as_float(), Some(40.0));
+    assert_eq!(
+        key(&used, "statics", "joint_weights")["LShoulderPitch"].as_float(),
+        Some(5.0)
+    );
+    let gait = gait_json(&a["gait.json"]);
+    assert_eq!(gait["settings"]["optimizer"]["seed"], 3);
+    assert_eq!(gait["optimizer"]["seed"], 3);
+}
+
+#[test]
+fn flags_override_the_file_and_the_file_overrides_the_defaults() {
+    let scratch = Scratch::new("precedence");
+    let config = scratch.file(
+        "mine.toml",
+        "[optimizer]\nseed = 7\nmax_evaluations = 250\n\
+         [grid]\ntheta3_deg = { min = -5, max = 45, step = 25 }\n\
+         [statics]\nfriction_coefficient = 0.8\n\
+         [export]\nformats = [\"json\"]\ncycles = 2\n",
+    );
+    let out = scratch.path("out");
+    succeed(&[
+        "run",
+        "--config",
+        s(&config),
+        "--out",
+        s(&out),
+        "--seed",
+        "9",
+        "--theta4",
+        "-30:15:15",
+        "--alpha",
+        "-90:-30:20",
+    ]);
+    let used = settings(&out);
+    // Flags win.
+    assert_eq!(key(&used, "optimizer", "seed").as_integer(), Some(9));
+    assert_eq!(
+        key(&used, "grid", "alpha_deg")["step"].as_float(),
+        Some(20.0)
+    );
+    // The file wins over the defaults.
+    assert_eq!(
+        key(&used, "optimizer", "max_evaluations").as_integer(),
+        Some(250)
+    );
+    assert_eq!(
+        key(&used, "grid", "theta3_deg")["step"].as_float(),
+        Some(25.0)
+    );
+    assert_eq!(
+        key(&used, "statics", "friction_coefficient").as_float(),
+        Some(0.8)
+    );
+    assert_eq!(key(&used, "export", "cycles").as_integer(), Some(2));
+    // The defaults fill the rest.
+    assert_eq!(key(&used, "cost", "samples").as_integer(), Some(101));
+    assert_eq!(key(&used, "cycle", "rate_hz").as_float(), Some(50.0));
+    let gait: Value =
+        serde_json::from_slice(&std::fs::read(out.join("gait.json")).unwrap()).unwrap();
+    assert_eq!(gait["optimizer"]["seed"], 9);
+    assert!(gait["optimizer"]["evaluations"].as_u64().unwrap() <= 250 + 100);
+    // Only the one format asked for is attempted.
+    for other in ["cycle.csv", "cycle.py", "cycle.yaml", "cycle.motion"] {
+        assert!(!out.join(other).exists(), "{other} written");
+    }
+}
+
+#[test]
+fn the_example_file_runs() {
+    let scratch = Scratch::new("example");
+    let out = scratch.path("out");
+    let mut args = vec!["run", "--config", EXAMPLE, "--out", s(&out)];
+    args.extend_from_slice(&QUICK);
+    succeed(&args);
+    let used = settings(&out);
+    assert_eq!(
+        key(&used, "cost", "alpha_start_deg").as_float(),
+        Some(-45.0)
+    );
+}
+
+#[test]
+fn bad_config_files_exit_2_naming_the_file_the_key_and_the_value() {
+    let scratch = Scratch::new("bad");
+    let out = scratch.path("never");
+    let missing = scratch.path("missing.toml");
+    fail(
+        &["run", "--config", s(&missing), "--out", s(&out)],
+        &["missing.toml"],
+    );
+    for (name, text, needles) in [
+        (
+            "syntax.toml",
+            "[cost\nsamples = 3\n",
+            &["syntax.toml", "line 1"][..],
+        ),
+        (
+            "typo.toml",
+            "[statics]\nfriction = 0.5\n",
+            &["typo.toml", "friction", "friction_coefficient"],
+        ),
+        (
+            "section.toml",
+            "[optimiser]\nseed = 2\n",
+            &["section.toml", "optimiser"],
+        ),
+        (
+            "type.toml",
+            "[optimizer]\nseed = \"one\"\n",
+            &["type.toml", "seed", "one"],
+        ),
+        (
+            "step.toml",
+            "[grid]\ntheta3_deg = { min = 0, max = 40, step = -2.5 }\n",
+            &["step.toml: grid.theta3_deg", "-2.5"],
+        ),
+        (
+            "friction.toml",
+            "[statics]\nfriction_coefficient = 0.0\n",
+            &["friction.toml: statics.friction_coefficient = 0"],
+        ),
+        (
+            "rate.toml",
+            "[cycle]\nrate_hz = -10.0\n",
+            &["rate.toml", "rate_hz", "-10"],
+        ),
+        (
+            "alpha.toml",
+            "[cost]\nalpha_start_deg = -80.0\nalpha_end_deg = -40.0\n",
+            &["alpha.toml: cost.alpha_end_deg = -40", "decrease"],
+        ),
+        (
+            "joint.toml",
+            "[statics]\njoint_weights = { LKneeTwist = 2.0 }\n",
+            &["statics.joint_weights", "LKneeTwist"],
+        ),
+    ] {
+        let path = scratch.file(name, text);
+        fail(&["run", "--config", s(&path), "--out", s(&out)], needles);
+    }
+    // A bad flag is named by its flag, over a good file.
+    let good = scratch.file("good.toml", "[cycle]\nrate_hz = 50.0\n");
+    fail(
+        &["run", "--config", s(&good), "--out", s(&out), "--rate", "0"],
+        &["--rate", "rate_hz"],
+    );
+    fail(
+        &["run", "--out", s(&out), "--formats", "json,pdf"],
+        &["--formats", "pdf"],
+    );
+    // Nothing is started, so nothing is written, when the settings are refused before the work.
+    assert!(!out.join("torque-table.csv").exists());
+}
