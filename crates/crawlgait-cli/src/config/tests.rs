@@ -2,14 +2,16 @@
 //! key, the example file is the defaults, the written settings read back equal.
 
 use std::collections::BTreeSet;
+use std::path::PathBuf;
 
 use approx::assert_relative_eq;
 use clap::{CommandFactory, Parser};
 
+use super::resolve::Origins;
 use super::*;
-use crate::args::{Cli, Command};
+use crate::args::{Cli, Command, RunCommand};
 
-const EXAMPLE: &str = include_str!("../../../examples/crawlgait.toml");
+const EXAMPLE: &str = include_str!("../../../../examples/crawlgait.toml");
 
 /// The long flags of `crawlgait run`.
 fn run_flags() -> BTreeSet<String> {
