@@ -231,6 +231,46 @@ fn flags_override_the_file_and_the_file_overrides_the_defaults() {
 }
 
 #[test]
+fn robot_files_are_recorded_by_absolute_path_and_repeat_from_elsewhere() {
+    let scratch = Scratch::new("files");
+    let config = scratch.file(
+        "files.toml",
+        "[robot]\nrobot = \"crawlgait-core/robots/nao.urdf\"\n\
+         profile = \"crawlgait-core/profiles/nao.toml\"\n",
+    );
+    let (first, second) = (scratch.path("first"), scratch.path("second"));
+    let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut args = vec!["run", "--config", s(&config), "--out", s(&first)];
+    args.extend_from_slice(&QUICK);
+    let output = Command::new(BIN)
+        .args(&args)
+        .current_dir(&crates)
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", stderr(&output));
+    let used = settings(&first);
+    for (field, ending) in [("robot", "nao.urdf"), ("profile", "nao.toml")] {
+        let path = key(&used, "robot", field).as_str().unwrap();
+        assert!(
+            Path::new(path).is_absolute() && path.ends_with(ending),
+            "{field} = {path}"
+        );
+    }
+    // Repeated from another working directory (the test's own), the files are found.
+    succeed(&[
+        "run",
+        "--config",
+        s(&first.join("settings.toml")),
+        "--out",
+        s(&second),
+    ]);
+    assert!(
+        std::fs::read(first.join("torque-table.bin")).unwrap()
+            == std::fs::read(second.join("torque-table.bin")).unwrap()
+    );
+}
+
+#[test]
 fn the_example_file_runs() {
     let scratch = Scratch::new("example");
     let out = scratch.path("out");

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use crawlgait_core::model::nao::EMBEDDED_ROBOTS;
 
 use super::{optimize, setup};
 use crate::args::{CrawlModelChoice, RobotChoice, RunCommand};
@@ -22,10 +23,13 @@ fn new_output_folder() -> Result<PathBuf> {
 }
 
 /// A robot or profile given as a file is recorded by its absolute path, so that the settings
-/// file repeats the run from any working directory; names (`nao`) stay as they are.
+/// file repeats the run from any working directory; embedded names (`nao`) stay as they are.
 fn absolute_if_file(spec: &str) -> String {
     let path = Path::new(spec);
-    if path.is_file() {
+    let embedded = EMBEDDED_ROBOTS
+        .iter()
+        .any(|name| spec.eq_ignore_ascii_case(name));
+    if !embedded && path.is_file() {
         if let Ok(absolute) = std::fs::canonicalize(path) {
             return absolute.to_string_lossy().into_owned();
         }
@@ -118,8 +122,12 @@ pub fn run(args: &RunCommand) -> Result<()> {
         dir.join("torque-table.csv").display()
     );
     print!("{text}");
+    let interval = loaded
+        .reachable_elbow_distance
+        .map(|(lo, hi)| format!(" (middle of the reachable {lo:.4} to {hi:.4} m)"))
+        .unwrap_or_default();
     println!(
-        "  elbow distance {:.4} m; gait written to {}",
+        "  elbow distance {:.4} m{interval}; gait written to {}",
         model.chain.elbow_distance,
         gait_path.display()
     );
