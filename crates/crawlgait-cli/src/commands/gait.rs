@@ -83,24 +83,43 @@ pub fn summary(c: &CheckedCycle) -> String {
     }
     if let Some(p) = &r.max_torque_ratio {
         s += &format!(
-            "  peak torque {:.0}% of the effort limit ({p:?})\n",
-            p.ratio * 100.0
+            "  peak torque {:.0}% of the effort limit ({} at t = {:.2} s, {})\n",
+            p.ratio * 100.0,
+            p.joint,
+            p.time_s,
+            p.segment
         );
     }
     if let Some(p) = &r.max_velocity_ratio {
         s += &format!(
-            "  peak joint speed {:.0}% of the limit ({p:?})\n",
-            p.ratio * 100.0
+            "  peak joint speed {:.0}% of the limit ({} at t = {:.2} s, {})\n",
+            p.ratio * 100.0,
+            p.joint,
+            p.time_s,
+            p.segment
         );
     }
     if r.is_ok() {
         s += &format!("  all {} frames pass the checks\n", r.frames_checked);
     } else {
         s += &format!(
-            "  WARNING: {} failed checks in {} frames; first ones:\n",
+            "  WARNING: {} failed checks in {} frames:\n",
             r.violations.len(),
             r.frames_checked
         );
+        // Counted by segment and kind, in the order they first occur.
+        let mut groups: Vec<(&str, String, usize)> = Vec::new();
+        for v in &r.violations {
+            let kind = format!("{:?}", v.kind);
+            match groups.iter_mut().find(|g| g.0 == v.segment && g.1 == kind) {
+                Some(g) => g.2 += 1,
+                None => groups.push((v.segment.as_str(), kind, 1)),
+            }
+        }
+        for (segment, kind, count) in &groups {
+            s += &format!("    {segment}: {kind} x {count}\n");
+        }
+        s += "  first ones:\n";
         for v in r.violations.iter().take(5) {
             s += &format!(
                 "    t = {:.2} s ({}) {:?} {}: {:.4} (limit {:.4})\n",
