@@ -37,6 +37,9 @@ const REACH_TOLERANCE: f64 = 1e-13;
 /// Samples per reach interval in [`elbow_distance_interval`]'s scan.
 const INTERVAL_SCAN_SAMPLES: usize = 256;
 
+/// Samples of `d_e` over the common reach range in [`common_elbow_distance_interval`]'s scan.
+pub const COMMON_SCAN_SAMPLES: usize = 32;
+
 /// Width in metres at which [`elbow_distance_interval`]'s bisection stops.
 const INTERVAL_BISECTION_WIDTH: f64 = 1e-12;
 
@@ -303,6 +306,14 @@ pub fn elbow_distance_interval(
 /// [`elbow_distance_interval`]: the `d_e` range for which every pose can be solved above the
 /// floor, or `None` if it is empty, a pose has no interval, or `poses` is empty. Poses are
 /// evaluated in parallel; the result does not depend on their order.
+///
+/// Method (fast enough to run at every start over the 9,975-pose Table 1 grid): the analytic
+/// reach hulls of the poses are intersected, that range is scanned at
+/// [`COMMON_SCAN_SAMPLES`] values of `d_e` with "every pose solves", and each end of the longest
+/// run of successes that is not the range's own end is refined with [`elbow_distance_interval`]
+/// of only the poses that fail at the neighbouring failed sample (the poses that bind there). With
+/// one-piece success sets (checked for the Nao over Table 1) this equals the intersection of the
+/// per-pose intervals exactly; a common interval narrower than the sample spacing can be missed.
 pub fn common_elbow_distance_interval(
     lengths: [f64; 5],
     elbow_height: f64,
@@ -312,15 +323,103 @@ pub fn common_elbow_distance_interval(
     if poses.is_empty() {
         return None;
     }
-    let intervals: Option<Vec<(f64, f64)>> = poses
+    let hulls: Option<Vec<(f64, f64)>> = poses
         .par_iter()
-        .map(|&(t3, t4, a)| elbow_distance_interval(lengths, elbow_height, t3, t4, a))
+        .map(|&(t3, t4, a)| reach_hull(lengths, elbow_height, t3, t4, a))
         .collect();
-    let (low, high) = intervals?
+    let (low, high) = hulls?
         .into_iter()
         .fold((f64::NEG_INFINITY, f64::INFINITY), |acc, iv| {
             (acc.0.max(iv.0), acc.1.min(iv.1))
         });
+    if low > high {
+        return None;
+    }
+    let chain_at = |d_e: f64| ClosedChain::new(lengths, d_e, elbow_height);
+    let pose_solves =
+        |chain: &ClosedChain, &(t3, t4, a): &(f64, f64, f64)| chain.solve(t3, t4, a).is_ok();
+    let all_solve = |d_e: f64| {
+        chain_at(d_e).is_ok_and(|chain| poses.par_iter().all(|p| pose_solves(&chain, p)))
+    };
+    let step = (high - low) / COMMON_SCAN_SAMPLES as f64;
+    let sample = |i: usize| {
+        if i == COMMON_SCAN_SAMPLES {
+            high
+        } else {
+            low + step * i as f64
+        }
+    };
+    let flags: Vec<bool> = (0..=COMMON_SCAN_SAMPLES)
+        .map(|i| all_solve(sample(i)))
+        .collect();
+    // The longest run of successes (first of equal length).
+    let (mut best, mut i) = (None::<(usize, usize)>, 0);
+    while i <= COMMON_SCAN_SAMPLES {
+        if !flags[i] {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < COMMON_SCAN_SAMPLES && flags[i + 1] {
+            i += 1;
+        }
+        if best.is_none_or(|(s, e)| i - start > e - s) {
+            best = Some((start, i));
+        }
+        i += 1;
+    }
+    let (start, end) = best?;
+    // The poses failing at `bad` bind the end of the run next to it.
+    let binding_end = |bad: f64, pick_low: bool| -> Option<f64> {
+        let chain = chain_at(bad).ok();
+        let ends: Option<Vec<f64>> = poses
+            .par_iter()
+            .filter(|p| chain.as_ref().is_none_or(|c| !pose_solves(c, p)))
+            .map(|&(t3, t4, a)| {
+                elbow_distance_interval(lengths, elbow_height, t3, t4, a)
+                    .map(|iv| if pick_low { iv.0 } else { iv.1 })
+            })
+            .collect();
+        let ends = ends?;
+        if pick_low {
+            ends.into_iter().reduce(f64::max)
+        } else {
+            ends.into_iter().reduce(f64::min)
+        }
+    };
+    let common_low = if start == 0 {
+        low
+    } else {
+        binding_end(sample(start - 1), true)?
+    };
+    let common_high = if end == COMMON_SCAN_SAMPLES {
+        high
+    } else {
+        binding_end(sample(end + 1), false)?
+    };
+    (common_low <= common_high).then_some((common_low, common_high))
+}
+
+/// The hull `[min, max]` of the `d_e` (metres, `> 0`) at which the chain of this pose can close
+/// (the reach condition of [`elbow_distance_interval`] only), or `None` if there is none.
+fn reach_hull(
+    lengths: [f64; 5],
+    elbow_height: f64,
+    theta3: f64,
+    theta4: f64,
+    alpha: f64,
+) -> Option<(f64, f64)> {
+    let [l1, .., l5] = lengths;
+    let (k1, k2) = sub_chain_vector(lengths, theta3, theta4);
+    let k = k1.hypot(k2);
+    let ty = elbow_height - l5 * alpha.sin();
+    let offset = l5 * alpha.cos();
+    let outer = (l1 + k).powi(2) - ty * ty;
+    if !outer.is_finite() || outer < 0.0 {
+        return None;
+    }
+    let x_outer = outer.sqrt();
+    let (low, high) = ((offset - x_outer).max(f64::MIN_POSITIVE), offset + x_outer);
     (low <= high).then_some((low, high))
 }
 

@@ -24,6 +24,13 @@ use crate::model::{RobotModel, Workspace};
 use crate::units::deg_to_rad;
 use crate::{Error, Result};
 
+#[path = "elbow_distance_choice.rs"]
+mod elbow_distance_choice;
+pub use elbow_distance_choice::{
+    BODY_FLOOR_TOLERANCE, ElbowDistanceChoice, choose_elbow_distance, grid_lowest_body_points,
+    lowest_body_point,
+};
+
 /// Planar geometry of the robot, derived from its model and profile.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanarGeometry {
@@ -90,6 +97,9 @@ pub struct CrawlModel {
     pub template: Vec<f64>,
     /// Arm geometry for the closed-form arm mapping.
     pub arm_layout: ArmLayout,
+    /// How the default elbow distance was chosen (joint and body intervals, clearance), when it
+    /// was computed from a grid; kept by [`CrawlModel::with_elbow_distance`].
+    pub elbow_distance_choice: Option<ElbowDistanceChoice>,
 }
 
 /// The arm geometry the closed-form (Nao) arm mapping needs, per side (left, right).
@@ -117,8 +127,11 @@ type CachedCrawlModel = std::result::Result<(CrawlModel, Option<(f64, f64)>), St
 pub enum ElbowDistance {
     /// A given value (m).
     Given(f64),
-    /// The middle of the interval of d_e over which every pose of this grid is reachable with
-    /// the body above the floor: `(theta3, theta4, alpha)` ranges as (min, max, step) in rad.
+    /// Computed for this grid of `(theta3, theta4, alpha)` ranges, (min, max, step) in rad, by
+    /// [`choose_elbow_distance`]: the middle of the `d_e` interval over which every grid pose is
+    /// reachable with its joints and every collision shape above the floor, or, when no `d_e`
+    /// keeps every shape out of the floor, the `d_e` of the joint interval with the highest
+    /// clearance. (The name predates the body check.)
     MiddleOfCommonInterval {
         /// theta3 (min, max, step).
         theta3: (f64, f64, f64),
@@ -146,33 +159,49 @@ fn axis_values((min, max, step): (f64, f64, f64)) -> Vec<f64> {
     (0..n).map(|i| min + step * i as f64).collect()
 }
 
-/// The interval of elbow distances over which every grid pose is reachable above the floor.
+impl ElbowDistance {
+    /// The grid's poses `(theta3, theta4, alpha)` (rad), theta3 slowest; empty for `Given`.
+    pub fn grid_poses(&self) -> Vec<[f64; 3]> {
+        let ElbowDistance::MiddleOfCommonInterval {
+            theta3,
+            theta4,
+            alpha,
+        } = self
+        else {
+            return Vec::new();
+        };
+        let (t3, t4, al) = (
+            axis_values(*theta3),
+            axis_values(*theta4),
+            axis_values(*alpha),
+        );
+        let mut poses = Vec::with_capacity(t3.len() * t4.len() * al.len());
+        for &a in &t3 {
+            for &b in &t4 {
+                for &c in &al {
+                    poses.push([a, b, c]);
+                }
+            }
+        }
+        poses
+    }
+}
+
+/// The interval of elbow distances over which every grid pose is reachable with its joints above
+/// the floor (the joint interval; the collision shapes are not checked here).
 pub fn reachable_elbow_distance_interval(
     geometry: &PlanarGeometry,
     grid: &ElbowDistance,
 ) -> Option<(f64, f64)> {
-    let ElbowDistance::MiddleOfCommonInterval {
-        theta3,
-        theta4,
-        alpha,
-    } = grid
-    else {
+    let poses = grid.grid_poses();
+    if poses.is_empty() {
         return None;
-    };
-    let (t3, t4, al) = (
-        axis_values(*theta3),
-        axis_values(*theta4),
-        axis_values(*alpha),
-    );
-    let mut poses = Vec::with_capacity(t3.len() * t4.len() * al.len());
-    for &a in &t3 {
-        for &b in &t4 {
-            for &c in &al {
-                poses.push((a, b, c));
-            }
-        }
     }
-    common_elbow_distance_interval(geometry.lengths, geometry.elbow_height, poses.into_iter())
+    common_elbow_distance_interval(
+        geometry.lengths,
+        geometry.elbow_height,
+        poses.into_iter().map(|[a, b, c]| (a, b, c)),
+    )
 }
 
 fn planar(p: &Point3<f64>) -> [f64; 2] {
@@ -199,7 +228,9 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 impl CrawlModel {
     /// Sets up `robot` for the crawl with `profile` and the elbow distance `elbow_distance`.
-    /// Returns the model and, when the distance was computed, the reachable interval it came from.
+    /// Returns the model and, when the distance was computed, the joint interval (every grid pose
+    /// reachable with its joints above the floor); the body interval, the clearance and the
+    /// chosen distance are in [`CrawlModel::elbow_distance_choice`].
     pub fn new(
         robot: Arc<RobotModel>,
         profile: RobotProfile,
@@ -209,11 +240,11 @@ impl CrawlModel {
         let joints = resolve_joints(&robot, &profile)?;
         let frames = resolve_frames(&robot, &profile)?;
         let geometry = derive_geometry(&robot, &profile, &joints, &frames)?;
-        let (d_e, interval) = match elbow_distance {
-            ElbowDistance::Given(d) => (d, None),
+        let (d_e, interval) = match &elbow_distance {
+            ElbowDistance::Given(d) => (*d, None),
             grid => {
                 let interval =
-                    reachable_elbow_distance_interval(&geometry, &grid).ok_or_else(|| {
+                    reachable_elbow_distance_interval(&geometry, grid).ok_or_else(|| {
                         Error::Unreachable {
                             what: "the whole torque-table grid with one toe-to-elbow distance"
                                 .into(),
@@ -232,24 +263,34 @@ impl CrawlModel {
         }
         robot.enforce_mimic(&mut template);
         let arm_layout = derive_arm_layout(&robot, &profile, &joints, &frames)?;
-        Ok((
-            Self {
-                robot,
-                profile,
-                geometry,
-                chain,
-                joints,
-                frames,
-                template,
-                arm_layout,
-            },
-            interval,
-        ))
+        let mut model = Self {
+            robot,
+            profile,
+            geometry,
+            chain,
+            joints,
+            frames,
+            template,
+            arm_layout,
+            elbow_distance_choice: None,
+        };
+        if let Some(joint_interval) = interval {
+            let choice =
+                choose_elbow_distance(&model, &elbow_distance.grid_poses(), joint_interval)?;
+            model.chain = ClosedChain::new(
+                model.geometry.lengths,
+                choice.elbow_distance,
+                model.geometry.elbow_height,
+            )?;
+            model.elbow_distance_choice = Some(choice);
+        }
+        Ok((model, interval))
     }
 
-    /// The embedded Nao with its profile and the default elbow distance (middle of the interval
-    /// over which the seed's Table 1 grid is reachable). Computed once per process (the interval
-    /// search solves the chain for all 9,975 grid poses) and shared.
+    /// The embedded Nao with its profile and the default elbow distance for the seed's Table 1
+    /// grid (see [`ElbowDistance::MiddleOfCommonInterval`]; no `d_e` keeps the Nao's whole body out
+    /// of the floor over that grid, so it is the highest-clearance one). Computed once per process
+    /// (the searches solve the chain for the 9,975 grid poses a few times) and shared.
     pub fn nao() -> Result<(Self, Option<(f64, f64)>)> {
         static NAO: std::sync::OnceLock<CachedCrawlModel> = std::sync::OnceLock::new();
         NAO.get_or_init(|| {

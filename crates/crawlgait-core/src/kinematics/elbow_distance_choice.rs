@@ -1,0 +1,257 @@
+//! The default elbow distance `d_e` for a grid of closed-chain poses, chosen for the whole body.
+//!
+//! [`super::reachable_elbow_distance_interval`] gives the joint interval: the `d_e` at which every
+//! grid pose solves with ankle, knee, hip and shoulder above the floor. The collision shapes
+//! (torso box, head, hips, thighs, tibias, feet, ...) reach further than the joint points, so some
+//! of them can still be in the floor there. Here the clearance `f(d_e)` is the lowest point of
+//! any collision shape over the grid (the contacts, forearms and toes, sit on the floor at 0, so
+//! `f <= 0` up to rounding). If `f >= -BODY_FLOOR_TOLERANCE` over a sub-interval (the body
+//! interval), `d_e` is its middle, the value farthest from both ends, as for the joints;
+//! otherwise no `d_e` keeps the body out of the floor and `d_e` maximizes `f` (the least
+//! penetration of the worst pose).
+//!
+//! Search, fast enough for every program start: the full grid is evaluated at the joint
+//! interval's ends and middle, and the poses lowest there are the candidates. `f` restricted to
+//! the candidates is scanned and refined by golden-section search; then the full grid is evaluated
+//! at the result. If no other pose is lower there, the result maximizes `f` itself (`f` is at most
+//! the candidates' minimum everywhere and equal to it there); otherwise the lowest poses join
+//! the candidates and the search repeats.
+
+use rayon::prelude::*;
+
+use super::CrawlModel;
+use crate::kinematics::closed_chain::ClosedChain;
+use crate::kinematics::crawl_pose::{closed_chain_configuration, collision_height_range};
+use crate::model::Workspace;
+use crate::{Error, Result};
+
+/// Tolerance (m) below the floor within which a collision shape counts as on the floor (the
+/// contact shapes sit at `z = 0` up to rounding).
+pub const BODY_FLOOR_TOLERANCE: f64 = 1e-6;
+
+/// Lowest poses of each full-grid evaluation that join the candidates.
+const CANDIDATES_PER_EVALUATION: usize = 8;
+
+/// Samples of the candidates' clearance over the joint interval before the golden-section search.
+const CANDIDATE_SCAN_SAMPLES: usize = 32;
+
+/// Width (m) at which the golden-section search stops.
+const GOLDEN_WIDTH: f64 = 1e-9;
+
+/// Width (m) at which the body interval's bisection stops.
+const BODY_INTERVAL_WIDTH: f64 = 1e-7;
+
+/// Rounds of candidate search before giving up on the certificate.
+const MAX_ROUNDS: usize = 8;
+
+/// How the default elbow distance was chosen over a grid, with the intervals and clearance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElbowDistanceChoice {
+    /// `d_e` range (m) over which every grid pose solves with its joints above the floor.
+    pub joint_interval: (f64, f64),
+    /// `d_e` range (m) over which, in addition, every collision shape of every grid pose is at or
+    /// above `-BODY_FLOOR_TOLERANCE`; `None` when no `d_e` of the joint interval achieves it.
+    pub body_interval: Option<(f64, f64)>,
+    /// The chosen `d_e` (m): the middle of `body_interval`, or else the `d_e` of the joint interval
+    /// with the highest clearance.
+    pub elbow_distance: f64,
+    /// Lowest collision-shape point over the grid at `elbow_distance` (m); negative: in the floor.
+    pub clearance: f64,
+    /// The grid pose `(theta3, theta4, alpha)` (rad) with that lowest point.
+    pub lowest_pose: [f64; 3],
+    /// Number of grid poses with a collision shape below `-BODY_FLOOR_TOLERANCE` at
+    /// `elbow_distance`.
+    pub poses_in_floor: usize,
+}
+
+/// Lowest collision-shape point (m) of the closed-chain pose `parameters` (rad) of `model`.
+/// `q` has the model's `nq` entries; both it and `ws` are scratch.
+pub fn lowest_body_point(
+    model: &CrawlModel,
+    ws: &mut Workspace,
+    q: &mut [f64],
+    parameters: [f64; 3],
+) -> Result<f64> {
+    closed_chain_configuration(model, ws, parameters, 0.0, q)?;
+    Ok(collision_height_range(&model.robot, ws).0)
+}
+
+/// Lowest collision-shape point (m) of every pose (rad) of `poses` at elbow distance `d_e`.
+pub fn grid_lowest_body_points(
+    model: &CrawlModel,
+    elbow_distance: f64,
+    poses: &[[f64; 3]],
+) -> Result<Vec<f64>> {
+    let model = model.with_elbow_distance(elbow_distance)?;
+    let nq = model.robot.nq();
+    poses
+        .par_iter()
+        .map_init(
+            || (model.workspace(), vec![0.0; nq]),
+            |(ws, q), &p| lowest_body_point(&model, ws, q, p),
+        )
+        .collect()
+}
+
+/// Index and value of the lowest entry (the first of equal ones).
+fn lowest(values: &[f64]) -> (usize, f64) {
+    values
+        .iter()
+        .copied()
+        .enumerate()
+        .fold(
+            (0, f64::INFINITY),
+            |best, (i, v)| {
+                if v < best.1 { (i, v) } else { best }
+            },
+        )
+}
+
+/// Adds the indices of the `CANDIDATES_PER_EVALUATION` lowest entries of `values`.
+fn add_lowest(values: &[f64], candidates: &mut Vec<usize>) {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
+    candidates.extend(order.into_iter().take(CANDIDATES_PER_EVALUATION));
+    candidates.sort_unstable();
+    candidates.dedup();
+}
+
+/// Chooses the elbow distance for `poses` (rad) within `joint_interval` (see the module doc).
+///
+/// Errors: [`Error::InvalidParameter`] for an empty grid; the solver's error if a pose does not
+/// solve inside the joint interval.
+pub fn choose_elbow_distance(
+    model: &CrawlModel,
+    poses: &[[f64; 3]],
+    joint_interval: (f64, f64),
+) -> Result<ElbowDistanceChoice> {
+    if poses.is_empty() {
+        return Err(Error::invalid_parameter(
+            "elbow distance grid",
+            0,
+            "the grid has no poses",
+        ));
+    }
+    let (low, high) = joint_interval;
+    let mut candidates = Vec::new();
+    for d_e in [low, 0.5 * (low + high), high] {
+        add_lowest(
+            &grid_lowest_body_points(model, d_e, poses)?,
+            &mut candidates,
+        );
+    }
+    let mut scratch = model.clone();
+    let mut ws = model.workspace();
+    let mut q = vec![0.0; model.robot.nq()];
+    let g = &model.geometry;
+    let mut candidate_clearance = |d_e: f64, candidates: &[usize]| -> Result<f64> {
+        scratch.chain = ClosedChain::new(g.lengths, d_e, g.elbow_height)?;
+        candidates.iter().try_fold(f64::INFINITY, |low, &i| {
+            Ok(low.min(lowest_body_point(&scratch, &mut ws, &mut q, poses[i])?))
+        })
+    };
+    let mut best: Option<(f64, f64, usize, Vec<f64>)> = None;
+    for _ in 0..MAX_ROUNDS {
+        let d_star = maximize(low, high, |d| candidate_clearance(d, &candidates))?;
+        let on_candidates = candidate_clearance(d_star, &candidates)?;
+        let full = grid_lowest_body_points(model, d_star, poses)?;
+        let (index, clearance) = lowest(&full);
+        let certified = clearance >= on_candidates - 1e-12;
+        if !certified {
+            add_lowest(&full, &mut candidates);
+        }
+        if best.as_ref().is_none_or(|b| clearance > b.1) {
+            best = Some((d_star, clearance, index, full));
+        }
+        if certified {
+            break;
+        }
+    }
+    let Some((mut elbow_distance, mut clearance, mut index, mut full)) = best else {
+        return Err(Error::invalid_parameter(
+            "elbow distance grid",
+            0,
+            "no search round ran",
+        ));
+    };
+    let mut body_interval = None;
+    if clearance >= -BODY_FLOOR_TOLERANCE {
+        let clear = |d: f64| -> Result<bool> {
+            Ok(lowest(&grid_lowest_body_points(model, d, poses)?).1 >= -BODY_FLOOR_TOLERANCE)
+        };
+        let ends = (
+            clear_end(elbow_distance, low, &clear)?,
+            clear_end(elbow_distance, high, &clear)?,
+        );
+        elbow_distance = 0.5 * (ends.0 + ends.1);
+        body_interval = Some(ends);
+        full = grid_lowest_body_points(model, elbow_distance, poses)?;
+        (index, clearance) = lowest(&full);
+    }
+    Ok(ElbowDistanceChoice {
+        joint_interval,
+        body_interval,
+        elbow_distance,
+        clearance,
+        lowest_pose: poses[index],
+        poses_in_floor: full.iter().filter(|&&v| v < -BODY_FLOOR_TOLERANCE).count(),
+    })
+}
+
+/// The last `d` from `good` (where `clear` holds) towards `limit` at which `clear` holds.
+fn clear_end(good: f64, limit: f64, clear: &impl Fn(f64) -> Result<bool>) -> Result<f64> {
+    if clear(limit)? {
+        return Ok(limit);
+    }
+    let (mut good, mut bad) = (good, limit);
+    while (good - bad).abs() > BODY_INTERVAL_WIDTH {
+        let middle = 0.5 * (good + bad);
+        if clear(middle)? {
+            good = middle;
+        } else {
+            bad = middle;
+        }
+    }
+    Ok(good)
+}
+
+/// The `d` in `[low, high]` maximizing `f`: the best of `CANDIDATE_SCAN_SAMPLES + 1` samples,
+/// refined by golden-section search between its neighbours.
+fn maximize(low: f64, high: f64, mut f: impl FnMut(f64) -> Result<f64>) -> Result<f64> {
+    let n = CANDIDATE_SCAN_SAMPLES;
+    let sample = |i: usize| low + (high - low) * i as f64 / n as f64;
+    let mut best = (0, f64::NEG_INFINITY);
+    for i in 0..=n {
+        let v = f(sample(i))?;
+        if v > best.1 {
+            best = (i, v);
+        }
+    }
+    let (mut a, mut b) = (
+        sample(best.0.saturating_sub(1)),
+        sample((best.0 + 1).min(n)),
+    );
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - ratio * (b - a), a + ratio * (b - a));
+    let (mut fc, mut fd) = (f(c)?, f(d)?);
+    while b - a > GOLDEN_WIDTH {
+        if fc < fd {
+            a = c;
+            (c, fc) = (d, fd);
+            d = a + ratio * (b - a);
+            fd = f(d)?;
+        } else {
+            b = d;
+            (d, fd) = (c, fc);
+            c = b - ratio * (b - a);
+            fc = f(c)?;
+        }
+    }
+    let middle = 0.5 * (a + b);
+    let (f_middle, f_best) = (f(middle)?, best.1);
+    Ok(if f_middle >= f_best {
+        middle
+    } else {
+        sample(best.0)
+    })
+}
