@@ -1,137 +1,24 @@
 //! Full-body closed-chain crawl poses (`kinematics::crawl_pose`) checked in 3-D: over the seed's
 //! whole Table 1 grid on the embedded Nao (contacts, flat forearms, mirror symmetry, spacing,
-//! closure, floor, joint limits), against the planar chain and the thesis figures, on a made-up
-//! humanoid with a differently built arm (numerical arm), and with bad input.
+//! closure, floor, joint limits), against the planar chain and the thesis figures. Other arms and
+//! bad input are in `crawl_pose_arms.rs`, the body against the floor in `crawl_pose_floor.rs`.
 //!
 //! Numbers are printed; see them with `cargo test -p crawlgait-core --test crawl_pose -- --nocapture`.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
-use std::sync::Arc;
 
 use approx::assert_abs_diff_eq;
-use crawlgait_core::Error;
 use crawlgait_core::kinematics::arm::seed_arm_angles;
 use crawlgait_core::kinematics::closed_chain::ClosedChain;
-use crawlgait_core::kinematics::crawl_model::{CrawlModel, ElbowDistance};
-use crawlgait_core::kinematics::crawl_pose::{CrawlPose, closed_chain_pose};
+use crawlgait_core::kinematics::crawl_model::CrawlModel;
+use crawlgait_core::kinematics::crawl_pose::closed_chain_pose;
 use crawlgait_core::kinematics::forward::{forward_kinematics, frame_placement};
-use crawlgait_core::kinematics::profile::{NAO_PROFILE, RobotProfile};
-use crawlgait_core::model::{RobotModel, Workspace, nao, urdf::from_urdf_file};
+use crawlgait_core::model::{RobotModel, Workspace};
 use crawlgait_core::units::{deg_to_rad, rad_to_deg};
-use nalgebra::{IsometryMatrix3, Matrix3, Point3, Vector3};
+use nalgebra::{IsometryMatrix3, Matrix3, Vector3};
 
-/// Contact points on the floor (m).
-const CONTACT_TOLERANCE: f64 = 1e-6;
-/// Forearm direction against +x (degrees).
-const FOREARM_ANGLE_TOLERANCE_DEG: f64 = 0.1;
-/// Mirror symmetry of joints (rad) and frames (m, and rotation matrix entries).
-const MIRROR_TOLERANCE: f64 = 1e-9;
-/// Elbow spacing (m).
-const SPACING_TOLERANCE: f64 = 1e-9;
-/// Planar chain closure (m).
-const CLOSURE_TOLERANCE: f64 = 1e-12;
-/// Agreement of the 3-D joint origins with the planar points (m).
-const PLANAR_TOLERANCE: f64 = 1e-9;
-
-/// Toe position along x used throughout (m): not zero, so that offsets are exercised.
-const TOE_X: f64 = 0.3;
-
-/// The seed's Table 1 grid in degrees: theta3 -5..45, theta4 15..-30, alpha -30..-90, step
-/// `2.5 * stride` (stride 1: 21 x 19 x 25 = 9,975 poses).
-fn table1_grid(stride: usize) -> Vec<[f64; 3]> {
-    let mut grid = Vec::new();
-    for i in (0..=20).step_by(stride) {
-        for j in (0..=18).step_by(stride) {
-            for k in (0..=24).step_by(stride) {
-                grid.push([
-                    -5.0 + 2.5 * i as f64,
-                    15.0 - 2.5 * j as f64,
-                    -30.0 - 2.5 * k as f64,
-                ]);
-            }
-        }
-    }
-    grid
-}
-
-fn radians(degrees: [f64; 3]) -> [f64; 3] {
-    degrees.map(deg_to_rad)
-}
-
-fn nao_model() -> CrawlModel {
-    CrawlModel::nao()
-        .expect("the embedded Nao sets up for the crawl")
-        .0
-}
-
-fn frame_position(robot: &RobotModel, ws: &Workspace, name: &str) -> Point3<f64> {
-    let id = robot.frame_id(name).expect("frame exists");
-    Point3::from(frame_placement(robot, ws, id).translation.vector)
-}
-
-fn joint_value(model: &CrawlModel, pose: &CrawlPose, name: &str) -> f64 {
-    pose.q[model.robot.joint_id(name).expect("joint exists")]
-}
-
-/// Angle (degrees) between the elbow-to-wrist direction of each forearm and +x.
-fn forearm_angles_deg(model: &CrawlModel, ws: &Workspace) -> [f64; 2] {
-    let forearms = &model.profile.contacts.forearms;
-    [&forearms.left, &forearms.right].map(|frames| {
-        let elbow = frame_position(&model.robot, ws, &frames[0]);
-        let wrist = frame_position(&model.robot, ws, &frames[1]);
-        let direction = (wrist - elbow).normalize();
-        rad_to_deg(direction.x.clamp(-1.0, 1.0).acos())
-    })
-}
-
-/// y distance between the two elbow contact frames (m).
-fn elbow_spacing(model: &CrawlModel, ws: &Workspace) -> f64 {
-    let forearms = &model.profile.contacts.forearms;
-    frame_position(&model.robot, ws, &forearms.left[0]).y
-        - frame_position(&model.robot, ws, &forearms.right[0]).y
-}
-
-/// Asserts the floor contacts of a closed-chain pose: every contact point and both toe centres
-/// at z = 0, both forearms along +x, the elbows at the profile's spacing.
-fn assert_contacts(model: &CrawlModel, ws: &Workspace, pose: &CrawlPose, label: &str) {
-    let c = &model.profile.contacts;
-    let expected =
-        c.toes.left.len() + c.toes.right.len() + c.forearms.left.len() + c.forearms.right.len();
-    assert_eq!(pose.contacts.len(), expected, "{label}: contact count");
-    for contact in &pose.contacts {
-        assert!(
-            contact.world.z.abs() < CONTACT_TOLERANCE,
-            "{label}: contact {} at z = {:e} m",
-            contact.name,
-            contact.world.z
-        );
-    }
-    for name in [&c.toe_center.left, &c.toe_center.right] {
-        let z = frame_position(&model.robot, ws, name).z;
-        assert!(
-            z.abs() < CONTACT_TOLERANCE,
-            "{label}: toe centre {name} at z = {z:e} m"
-        );
-    }
-    for (side, angle) in forearm_angles_deg(model, ws).into_iter().enumerate() {
-        assert!(
-            angle < FOREARM_ANGLE_TOLERANCE_DEG,
-            "{label}: forearm {side} at {angle} deg from +x"
-        );
-    }
-    let spacing = elbow_spacing(model, ws);
-    assert!(
-        (spacing - model.profile.arm.forearm_spacing_m).abs() < SPACING_TOLERANCE,
-        "{label}: elbow spacing {spacing} m, profile {} m",
-        model.profile.arm.forearm_spacing_m
-    );
-    let closure = model.chain.closure_error(&pose.planar);
-    assert!(
-        closure < CLOSURE_TOLERANCE,
-        "{label}: closure error {closure:e} m"
-    );
-}
+mod crawl_pose_support;
+use crawl_pose_support::*;
 
 /// The Nao's left/right joint pairs: (left id, right id, +1 for pitch joints that are equal,
 /// -1 for roll and yaw joints that are opposite).
@@ -323,7 +210,7 @@ fn nao_table1_grid_in_3d() {
         }
         worst[3] = worst[3].max(-pose.lowest_point);
         if pose.lowest_point < -CONTACT_TOLERANCE {
-            // See `nao_table1_grid_bodies_above_the_floor`.
+            // See `crawl_pose_floor.rs`.
             in_floor += 1;
         }
         for name in &pose.limit_violations {
@@ -400,23 +287,6 @@ fn nao_table1_grid_in_3d() {
         limit.lower,
         epsilon = 1e-6
     );
-}
-
-#[test]
-#[ignore = "finding: the closed chain keeps only the joint points above the floor, not the bodies: \
-            310 of the 9,975 Table 1 poses put the torso box (262 poses, up to 20 mm), hips, thighs, \
-            tibias, feet or head below z = 0, e.g. (45, 15, -30) deg"]
-fn nao_table1_grid_bodies_above_the_floor() {
-    let model = nao_model();
-    let mut ws = model.workspace();
-    for degrees in table1_grid(1) {
-        let pose = closed_chain_pose(&model, &mut ws, radians(degrees), TOE_X).expect("solves");
-        assert!(
-            pose.lowest_point >= -CONTACT_TOLERANCE,
-            "{degrees:?} deg: lowest collision point at z = {} m",
-            pose.lowest_point
-        );
-    }
 }
 
 #[test]
@@ -616,224 +486,4 @@ fn nao_arm_against_the_seed_formulas() {
             "about a millimetre below: {error}"
         );
     }
-}
-
-fn data_file(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
-/// A grid over which the test humanoid's chain closes for one elbow distance (degrees).
-#[allow(clippy::type_complexity)]
-const HUMANOID_GRID: ((f64, f64, f64), (f64, f64, f64), (f64, f64, f64)) =
-    ((-5.0, 45.0, 5.0), (-30.0, 15.0, 5.0), (-90.0, -30.0, 5.0));
-
-fn humanoid() -> (Arc<RobotModel>, String) {
-    let robot = from_urdf_file(&data_file("test_humanoid.urdf")).expect("test humanoid URDF");
-    let text = std::fs::read_to_string(data_file("test_humanoid.toml")).expect("profile");
-    (Arc::new(robot), text)
-}
-
-fn humanoid_grid_spec() -> ElbowDistance {
-    let d = |(a, b, c): (f64, f64, f64)| (deg_to_rad(a), deg_to_rad(b), deg_to_rad(c));
-    ElbowDistance::MiddleOfCommonInterval {
-        theta3: d(HUMANOID_GRID.0),
-        theta4: d(HUMANOID_GRID.1),
-        alpha: d(HUMANOID_GRID.2),
-    }
-}
-
-/// Every pose of [`HUMANOID_GRID`] solves with its contacts on the floor.
-fn check_humanoid_grid(model: &CrawlModel) {
-    let mut ws = model.workspace();
-    let axis = |(a, b, c): (f64, f64, f64)| {
-        let n = ((b - a) / c).round() as usize;
-        (0..=n).map(move |i| a + c * i as f64)
-    };
-    let mut count = 0;
-    for theta3 in axis(HUMANOID_GRID.0) {
-        for theta4 in axis(HUMANOID_GRID.1) {
-            for alpha in axis(HUMANOID_GRID.2) {
-                let degrees = [theta3, theta4, alpha];
-                let label = format!("test humanoid {degrees:?} deg");
-                let pose = closed_chain_pose(model, &mut ws, radians(degrees), TOE_X)
-                    .unwrap_or_else(|e| panic!("{label}: {e}"));
-                assert_contacts(model, &ws, &pose, &label);
-                count += 1;
-            }
-        }
-    }
-    println!("test humanoid: {count} poses checked");
-}
-
-#[test]
-fn another_humanoid_with_a_numerical_arm() {
-    let (robot, text) = humanoid();
-    let profile = RobotProfile::from_toml_str(&text, "test_humanoid.toml").expect("profile");
-    let (model, interval) =
-        CrawlModel::new(robot.clone(), profile, humanoid_grid_spec()).expect("model");
-    println!(
-        "test humanoid: lengths {:.4?} m, elbow distance interval {interval:?} m",
-        model.geometry.lengths
-    );
-    check_humanoid_grid(&model);
-
-    // The closed form is refused for this arm, with the advice to use the numerical method.
-    let nao_text = text.replace("method = \"numerical\"", "method = \"nao\"");
-    assert_ne!(nao_text, text);
-    let profile = RobotProfile::from_toml_str(&nao_text, "test_humanoid.toml").expect("profile");
-    let error = CrawlModel::new(robot, profile, ElbowDistance::Given(0.3))
-        .expect_err("closed form refused")
-        .to_string();
-    assert!(error.contains("use method = \"numerical\""), "{error}");
-    println!("method = \"nao\" on the test humanoid: {error}");
-}
-
-/// The Nao with its profile switched to the numerical arm, at the closed form's elbow distance.
-fn nao_numerical(closed: &CrawlModel) -> CrawlModel {
-    let text = NAO_PROFILE.replace("method = \"nao\"", "method = \"numerical\"");
-    assert_ne!(text, NAO_PROFILE);
-    let profile = RobotProfile::from_toml_str(&text, "nao numerical").expect("profile");
-    CrawlModel::new(
-        nao(),
-        profile,
-        ElbowDistance::Given(closed.chain.elbow_distance),
-    )
-    .expect("model")
-    .0
-}
-
-const NUMERICAL_POSES_DEG: [[f64; 3]; 5] = [
-    [20.0, -7.5, -60.0],
-    [-5.0, 15.0, -30.0],
-    [45.0, -30.0, -90.0],
-    [10.0, 0.0, -45.0],
-    [35.0, -20.0, -75.0],
-];
-
-#[test]
-fn numerical_arm_solves_the_nao_like_the_closed_form() {
-    let closed = nao_model();
-    let numerical = nao_numerical(&closed);
-    let mut ws = closed.workspace();
-    let profile = &closed.profile;
-    let mut same = vec![];
-    for joint in profile.planar.in_order() {
-        same.push(joint.left.as_str());
-        same.push(joint.right.as_str());
-    }
-    for arm in [&profile.arm.left, &profile.arm.right] {
-        same.push(arm.shoulder_roll.as_str());
-    }
-    let mut worst = 0.0f64;
-    for degrees in NUMERICAL_POSES_DEG {
-        let label = format!("numerical Nao {degrees:?} deg");
-        let a = closed_chain_pose(&closed, &mut ws, radians(degrees), TOE_X).expect("closed form");
-        let b = closed_chain_pose(&numerical, &mut ws, radians(degrees), TOE_X).expect("numerical");
-        assert_contacts(&numerical, &ws, &b, &label);
-        for name in &same {
-            let error = (joint_value(&closed, &a, name) - joint_value(&closed, &b, name)).abs();
-            worst = worst.max(error);
-            assert!(error < 1e-6, "{label}: {name} differs by {error:e} rad");
-        }
-    }
-    println!(
-        "numerical vs closed-form arm on the Nao: planar joints and shoulder roll within {worst:.2e} rad"
-    );
-}
-
-#[test]
-fn numerical_arm_matches_the_closed_form_on_the_nao() {
-    let closed = nao_model();
-    let numerical = nao_numerical(&closed);
-    let mut ws = closed.workspace();
-    for degrees in NUMERICAL_POSES_DEG {
-        let a = closed_chain_pose(&closed, &mut ws, radians(degrees), TOE_X).expect("closed form");
-        let b = closed_chain_pose(&numerical, &mut ws, radians(degrees), TOE_X).expect("numerical");
-        for (j, joint) in closed.robot.joints().iter().enumerate() {
-            assert!(
-                (a.q[j] - b.q[j]).abs() < 1e-6,
-                "{degrees:?} deg: {} closed form {} rad, numerical {} rad",
-                joint.name,
-                a.q[j],
-                b.q[j]
-            );
-        }
-    }
-}
-
-#[test]
-fn numerical_arm_with_symmetric_elbow_limits() {
-    let text = std::fs::read_to_string(data_file("test_humanoid.urdf")).expect("URDF");
-    let symmetric = text.replace(r#"lower="-2.5" upper="0.0""#, r#"lower="-2.6" upper="2.6""#);
-    assert_ne!(symmetric, text);
-    let robot = Arc::new(
-        crawlgait_core::model::urdf::from_urdf_str(&symmetric, "symmetric elbows").expect("URDF"),
-    );
-    let (_, profile_text) = humanoid();
-    let profile =
-        RobotProfile::from_toml_str(&profile_text, "test_humanoid.toml").expect("profile");
-    let (model, _) = CrawlModel::new(robot, profile, humanoid_grid_spec()).expect("model");
-    check_humanoid_grid(&model);
-}
-
-#[test]
-fn bad_input_is_a_typed_error_naming_the_value() {
-    let model = nao_model();
-    let mut ws = model.workspace();
-
-    let error = closed_chain_pose(&model, &mut ws, [f64::NAN, 0.0, -1.0], 0.0).unwrap_err();
-    assert!(matches!(error, Error::NonFinite { .. }), "{error:?}");
-    let message = error.to_string();
-    assert!(
-        message.contains("theta3") && message.contains("NaN"),
-        "{message}"
-    );
-
-    // The humerus pointing up: the shoulder would be below the floor.
-    let alpha = deg_to_rad(60.0);
-    let error =
-        closed_chain_pose(&model, &mut ws, [deg_to_rad(20.0), 0.0, alpha], 0.0).unwrap_err();
-    assert!(
-        matches!(error, Error::Unreachable { .. } | Error::BelowFloor { .. }),
-        "{error:?}"
-    );
-    let message = error.to_string();
-    assert!(message.contains(&format!("alpha {alpha} rad")), "{message}");
-
-    // An elbow distance the chain cannot span.
-    let far = model
-        .with_elbow_distance(1.0)
-        .expect("a positive distance is accepted");
-    let error = closed_chain_pose(&far, &mut ws, radians([20.0, -7.5, -60.0]), 0.0).unwrap_err();
-    assert!(matches!(error, Error::Unreachable { .. }), "{error:?}");
-    let message = error.to_string();
-    assert!(message.contains("d_e 1 m"), "{message}");
-
-    // Elbow distances that are no distance at all.
-    for bad in [0.0, -0.1, f64::NAN] {
-        let error = model.with_elbow_distance(bad).unwrap_err();
-        assert!(
-            matches!(
-                error,
-                Error::InvalidParameter { .. } | Error::NonFinite { .. }
-            ),
-            "{error:?}"
-        );
-        let message = error.to_string();
-        assert!(message.contains(&format!("{bad}")), "{message}");
-    }
-
-    // Forearms wider apart than the upper arms can reach.
-    let text = NAO_PROFILE.replace("forearm_spacing_m = 0.26", "forearm_spacing_m = 0.6");
-    assert_ne!(text, NAO_PROFILE);
-    let profile = RobotProfile::from_toml_str(&text, "wide").expect("profile parses");
-    let error = CrawlModel::new(nao(), profile, ElbowDistance::Given(0.3)).unwrap_err();
-    assert!(matches!(error, Error::InvalidModel { .. }), "{error:?}");
-    let message = error.to_string();
-    assert!(
-        message.contains("forearm_spacing_m") && message.contains("0.6"),
-        "{message}"
-    );
 }
