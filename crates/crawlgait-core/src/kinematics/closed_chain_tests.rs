@@ -259,6 +259,16 @@ fn table1_grid_common_elbow_distance() {
         "a pose has several pieces"
     );
     let (low, high) = common_elbow_distance_interval(lengths, 0.0, grid.iter().copied()).unwrap();
+    // The scan-and-binding-poses search equals the intersection of every pose's own interval.
+    let per_pose = grid
+        .par_iter()
+        .map(|&(t3, t4, a)| elbow_distance_interval(lengths, 0.0, t3, t4, a).unwrap())
+        .reduce(
+            || (f64::NEG_INFINITY, f64::INFINITY),
+            |x, y| (x.0.max(y.0), x.1.min(y.1)),
+        );
+    assert_abs_diff_eq!(low, per_pose.0, epsilon = 0.0);
+    assert_abs_diff_eq!(high, per_pose.1, epsilon = 0.0);
     let contains = (low..=high).contains(&NAO_ELBOW_DISTANCE);
     println!(
         "Table 1 grid (9975 poses), h_e = 0: common d_e interval [{:.6}, {:.6}] mm; \

@@ -255,3 +255,75 @@ fn maximize(low: f64, high: f64, mut f: impl FnMut(f64) -> Result<f64>) -> Resul
         sample(best.0)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::crawl_model::ElbowDistance;
+    use crate::kinematics::profile::RobotProfile;
+    use crate::units::deg_to_rad;
+    use approx::assert_abs_diff_eq;
+
+    #[test]
+    fn maximize_finds_the_peak_of_a_min_of_lines() {
+        // min(2 (x - 0.1), 0.5 - x): the lines cross at x = 7/30.
+        let f = |x: f64| Ok((2.0 * (x - 0.1)).min(0.5 - x));
+        let x = maximize(0.0, 0.4, f).unwrap();
+        assert_abs_diff_eq!(x, 7.0 / 30.0, epsilon = 1e-8);
+        // A peak at an end.
+        let x = maximize(0.0, 0.4, |x: f64| Ok(x)).unwrap();
+        assert_abs_diff_eq!(x, 0.4, epsilon = 1e-8);
+    }
+
+    #[test]
+    fn clear_end_bisects_to_the_switch() {
+        let clear = |d: f64| Ok(d < 0.3);
+        assert_abs_diff_eq!(
+            clear_end(0.1, 0.5, &clear).unwrap(),
+            0.3,
+            epsilon = BODY_INTERVAL_WIDTH
+        );
+        assert_abs_diff_eq!(clear_end(0.1, 0.2, &clear).unwrap(), 0.2, epsilon = 0.0);
+    }
+
+    /// A small grid in the middle of Table 1 over which the Nao's body clears the floor: the body
+    /// interval exists, the default is its middle, and just outside it a shape is in the floor.
+    #[test]
+    fn a_clearable_grid_gets_the_middle_of_its_body_interval() {
+        let d = deg_to_rad;
+        let grid = ElbowDistance::MiddleOfCommonInterval {
+            theta3: (d(10.0), d(20.0), d(5.0)),
+            theta4: (d(-10.0), d(0.0), d(5.0)),
+            alpha: (d(-65.0), d(-55.0), d(5.0)),
+        };
+        let (model, joint) =
+            CrawlModel::new(crate::model::nao(), RobotProfile::nao(), grid).expect("model");
+        let choice = model.elbow_distance_choice.clone().expect("choice");
+        assert_eq!(Some(choice.joint_interval), joint);
+        let (low, high) = choice.body_interval.expect("the body clears this grid");
+        assert!(choice.joint_interval.0 <= low && high <= choice.joint_interval.1);
+        assert_abs_diff_eq!(choice.elbow_distance, 0.5 * (low + high), epsilon = 0.0);
+        assert_abs_diff_eq!(
+            model.chain.elbow_distance,
+            choice.elbow_distance,
+            epsilon = 0.0
+        );
+        assert!(choice.clearance >= -BODY_FLOOR_TOLERANCE);
+        assert_eq!(choice.poses_in_floor, 0);
+        let poses = grid.grid_poses();
+        let worst = |d_e: f64| lowest(&grid_lowest_body_points(&model, d_e, &poses).unwrap()).1;
+        for (end, outward, limit) in [
+            (low, -1.0, choice.joint_interval.0),
+            (high, 1.0, choice.joint_interval.1),
+        ] {
+            assert!(worst(end) >= -BODY_FLOOR_TOLERANCE);
+            if (end - limit).abs() > 1e-12 {
+                assert!(worst(end + outward * 2.0 * BODY_INTERVAL_WIDTH) < -BODY_FLOOR_TOLERANCE);
+            }
+        }
+        println!(
+            "clearable grid: joint interval {:?}, body interval [{low:.6}, {high:.6}] m, d_e {:.6} m",
+            choice.joint_interval, choice.elbow_distance
+        );
+    }
+}
