@@ -40,6 +40,15 @@ const INTERVAL_SCAN_SAMPLES: usize = 256;
 /// Samples of `d_e` over the common reach range in [`common_elbow_distance_interval`]'s scan.
 pub const COMMON_SCAN_SAMPLES: usize = 32;
 
+/// Binding poses below which [`common_elbow_distance_interval`] stops narrowing them down.
+const BINDING_POSES: usize = 16;
+
+/// Sub-scan intervals per narrowing round in [`common_elbow_distance_interval`].
+const BINDING_SUB_SAMPLES: usize = 16;
+
+/// Narrowing rounds at most in [`common_elbow_distance_interval`].
+const BINDING_ROUNDS: usize = 4;
+
 /// Width in metres at which [`elbow_distance_interval`]'s bisection stops.
 const INTERVAL_BISECTION_WIDTH: f64 = 1e-12;
 
@@ -369,12 +378,36 @@ pub fn common_elbow_distance_interval(
         i += 1;
     }
     let (start, end) = best?;
-    // The poses failing at `bad` bind the end of the run next to it.
-    let binding_end = |bad: f64, pick_low: bool| -> Option<f64> {
-        let chain = chain_at(bad).ok();
-        let ends: Option<Vec<f64>> = poses
+    // The poses failing at `bad` (next to the run's end `good`) bind that end. Narrowed by
+    // sub-scans towards `good` (the pose with the extreme end keeps failing closest to `good`),
+    // then the end is that of the remaining poses' own intervals.
+    let binding_end = |mut bad: f64, mut good: f64, pick_low: bool| -> Option<f64> {
+        let fails_at = |d_e: f64, candidates: &[(f64, f64, f64)]| -> Vec<(f64, f64, f64)> {
+            let chain = chain_at(d_e).ok();
+            candidates
+                .par_iter()
+                .filter(|p| chain.as_ref().is_none_or(|c| !pose_solves(c, p)))
+                .copied()
+                .collect()
+        };
+        let mut binding = fails_at(bad, &poses);
+        for _ in 0..BINDING_ROUNDS {
+            if binding.len() <= BINDING_POSES {
+                break;
+            }
+            let sub = |k: usize| bad + (good - bad) * k as f64 / BINDING_SUB_SAMPLES as f64;
+            match (1..BINDING_SUB_SAMPLES)
+                .rev()
+                .map(|k| (k, fails_at(sub(k), &binding)))
+                .find(|(_, failing)| !failing.is_empty())
+            {
+                Some((k, failing)) => (bad, good, binding) = (sub(k), sub(k + 1), failing),
+                // Every binding end lies between `bad` and the first sub-sample.
+                None => good = sub(1),
+            }
+        }
+        let ends: Option<Vec<f64>> = binding
             .par_iter()
-            .filter(|p| chain.as_ref().is_none_or(|c| !pose_solves(c, p)))
             .map(|&(t3, t4, a)| {
                 elbow_distance_interval(lengths, elbow_height, t3, t4, a)
                     .map(|iv| if pick_low { iv.0 } else { iv.1 })
@@ -390,12 +423,12 @@ pub fn common_elbow_distance_interval(
     let common_low = if start == 0 {
         low
     } else {
-        binding_end(sample(start - 1), true)?
+        binding_end(sample(start - 1), sample(start), true)?
     };
     let common_high = if end == COMMON_SCAN_SAMPLES {
         high
     } else {
-        binding_end(sample(end + 1), false)?
+        binding_end(sample(end + 1), sample(end), false)?
     };
     (common_low <= common_high).then_some((common_low, common_high))
 }
