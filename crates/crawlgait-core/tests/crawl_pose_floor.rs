@@ -7,7 +7,9 @@
 //! shoulder is low (humerus at 30 deg) and the folded legs tip the trunk chest-down, so the torso
 //! box (50 mm in front of the hip-shoulder axis) dips into the floor, less as d_e grows; at
 //! (45, 15, -90) deg the knee folds towards the floor and the thigh dips in, more as d_e grows.
-//! The default d_e is where they cross: the least penetration of the worst pose.
+//! They cross (the least penetration of the worst pose, 17.1 mm) at about 0.4232 m; the default
+//! d_e stays the middle of the joint interval (0.3998 m: 20.0 mm at worst, but 310 poses in the
+//! floor against 549 at the crossing).
 //!
 //! Numbers are printed; see them with
 //! `cargo test -p crawlgait-core --test crawl_pose_floor -- --nocapture`.
@@ -38,7 +40,7 @@ fn nao_table1_grid_bodies_above_the_floor() {
     assert_eq!(Some(choice.joint_interval), joint_interval);
     assert!(choice.body_interval.is_none(), "{choice:?}");
     let (low, high) = choice.joint_interval;
-    assert!(low < choice.elbow_distance && choice.elbow_distance < high);
+    assert_abs_diff_eq!(choice.elbow_distance, 0.5 * (low + high), epsilon = 1e-15);
     assert_abs_diff_eq!(
         model.chain.elbow_distance,
         choice.elbow_distance,
@@ -58,6 +60,8 @@ fn nao_table1_grid_bodies_above_the_floor() {
     let mut ws = model.workspace();
     let (mut worst, mut in_floor) = (f64::INFINITY, 0);
     let mut by_shape: BTreeMap<String, usize> = BTreeMap::new();
+    let mut by_alpha: BTreeMap<i64, usize> = BTreeMap::new();
+    let mut by_theta3: BTreeMap<i64, usize> = BTreeMap::new();
     for degrees in table1_grid(1) {
         let pose = closed_chain_pose(&model, &mut ws, radians(degrees), TOE_X).expect("solves");
         worst = worst.min(pose.lowest_point);
@@ -65,12 +69,20 @@ fn nao_table1_grid_bodies_above_the_floor() {
             continue;
         }
         in_floor += 1;
-        // The region that cannot be cleared: shallow or steep humerus, never the middle band.
+        // The region that cannot be cleared at the default: a shallow humerus (the torso, hips
+        // and thighs) or the steepest one (the thighs); every pose with alpha from -85 to
+        // -55 deg clears.
         assert!(
-            degrees[2] >= -50.0 || degrees[2] <= -72.5,
+            degrees[2] >= -52.5 || degrees[2] <= -87.5,
             "{degrees:?} deg: lowest collision point at z = {} m",
             pose.lowest_point
         );
+        *by_alpha
+            .entry((-degrees[2] * 10.0).round() as i64)
+            .or_default() += 1;
+        *by_theta3
+            .entry((degrees[0] * 10.0).round() as i64)
+            .or_default() += 1;
         for c in model.robot.collisions() {
             let placement = ws.body_placements[c.body] * c.placement;
             let bottom = placement.translation.vector.z
@@ -81,14 +93,27 @@ fn nao_table1_grid_bodies_above_the_floor() {
         }
     }
     println!("poses in the floor per shape: {by_shape:?}");
+    println!("per -alpha (0.1 deg): {by_alpha:?}");
+    println!("per theta3 (0.1 deg): {by_theta3:?}");
     assert_abs_diff_eq!(worst, choice.clearance, epsilon = 1e-12);
     assert_eq!(in_floor, choice.poses_in_floor);
-    // The finding: about 17 mm of the worst pose stay in the floor.
+    // The finding: about 20 mm of the worst pose stay in the floor at the default, 17 mm at the
+    // best d_e.
+    let (best_d_e, best_clearance) = choice.max_clearance;
+    println!(
+        "highest clearance {:.3} mm at d_e {best_d_e:.6} m",
+        best_clearance * 1000.0
+    );
     assert!(
-        (-0.018..-0.016).contains(&choice.clearance),
+        (-0.021..-0.019).contains(&choice.clearance),
         "{}",
         choice.clearance
     );
+    assert!(
+        (-0.018..-0.016).contains(&best_clearance),
+        "{best_clearance}"
+    );
+    assert!(best_clearance > choice.clearance);
 
     // No d_e of the joint interval does better: the two corners alone never both clear.
     let corner_low = |d_e: f64, degrees: [f64; 3]| {
@@ -103,18 +128,17 @@ fn nao_table1_grid_bodies_above_the_floor() {
         let d_e = low + (high - low) * i as f64 / samples as f64;
         let both = corner_low(d_e, TORSO_CORNER).min(corner_low(d_e, THIGH_CORNER));
         assert!(
-            both <= choice.clearance + 1e-9,
-            "d_e {d_e}: corners at {both} m, above the default's {} m",
-            choice.clearance
+            both <= best_clearance + 1e-9,
+            "d_e {d_e}: corners at {both} m, above the best {best_clearance} m"
         );
     }
-    // At the default the two corners are equally deep (the crossing).
+    // At the best d_e the two corners are equally deep (the crossing).
     let (torso, thigh) = (
-        corner_low(choice.elbow_distance, TORSO_CORNER),
-        corner_low(choice.elbow_distance, THIGH_CORNER),
+        corner_low(best_d_e, TORSO_CORNER),
+        corner_low(best_d_e, THIGH_CORNER),
     );
     println!(
-        "at the default d_e: {TORSO_CORNER:?} deg lowest {:.4} mm, {THIGH_CORNER:?} deg {:.4} mm",
+        "at the best d_e: {TORSO_CORNER:?} deg lowest {:.4} mm, {THIGH_CORNER:?} deg {:.4} mm",
         torso * 1000.0,
         thigh * 1000.0
     );

@@ -7,8 +7,12 @@
 //! any collision shape over the grid (the contacts, forearms and toes, sit on the floor at 0, so
 //! `f <= 0` up to rounding). If `f >= -BODY_FLOOR_TOLERANCE` over a sub-interval (the body
 //! interval), `d_e` is its middle, the value farthest from both ends, as for the joints;
-//! otherwise no `d_e` keeps the body out of the floor and `d_e` maximizes `f` (the least
-//! penetration of the worst pose).
+//! otherwise no `d_e` keeps the body out of the floor, and `d_e` is the middle of the joint
+//! interval. The `d_e` that maximizes `f` (the least penetration of the worst pose) is found and
+//! reported beside it, but not chosen: on the Nao it gains 3 mm at the worst pose (17.1 against
+//! 20.0 mm) while putting 549 grid poses in the floor instead of 310, and its feet go into the
+//! floor in the crawl cycle's set-down, which the middle's do not. The cost model marks the poses
+//! in the floor as violations either way, so the optimizer keeps out of them.
 //!
 //! Search, fast enough for every program start: the full grid is evaluated at the joint
 //! interval's ends and middle, and the poses lowest there are the candidates. `f` restricted to
@@ -52,9 +56,11 @@ pub struct ElbowDistanceChoice {
     /// `d_e` range (m) over which, in addition, every collision shape of every grid pose is at or
     /// above `-BODY_FLOOR_TOLERANCE`; `None` when no `d_e` of the joint interval achieves it.
     pub body_interval: Option<(f64, f64)>,
-    /// The chosen `d_e` (m): the middle of `body_interval`, or else the `d_e` of the joint interval
-    /// with the highest clearance.
+    /// The chosen `d_e` (m): the middle of `body_interval`, or else the middle of the joint
+    /// interval.
     pub elbow_distance: f64,
+    /// The `d_e` of the joint interval with the highest clearance (m) and that clearance (m).
+    pub max_clearance: (f64, f64),
     /// Lowest collision-shape point over the grid at `elbow_distance` (m); negative: in the floor.
     pub clearance: f64,
     /// The grid pose `(theta3, theta4, alpha)` (rad) with that lowest point.
@@ -174,8 +180,13 @@ pub fn choose_elbow_distance(
             "no search round ran",
         ));
     };
+    let max_clearance = (elbow_distance, clearance);
     let mut body_interval = None;
-    if clearance >= -BODY_FLOOR_TOLERANCE {
+    if clearance < -BODY_FLOOR_TOLERANCE {
+        elbow_distance = 0.5 * (low + high);
+        full = grid_lowest_body_points(model, elbow_distance, poses)?;
+        (index, clearance) = lowest(&full);
+    } else {
         let clear = |d: f64| -> Result<bool> {
             Ok(lowest(&grid_lowest_body_points(model, d, poses)?).1 >= -BODY_FLOOR_TOLERANCE)
         };
@@ -192,6 +203,7 @@ pub fn choose_elbow_distance(
         joint_interval,
         body_interval,
         elbow_distance,
+        max_clearance,
         clearance,
         lowest_pose: poses[index],
         poses_in_floor: full.iter().filter(|&&v| v < -BODY_FLOOR_TOLERANCE).count(),
