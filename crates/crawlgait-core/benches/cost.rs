@@ -14,12 +14,13 @@ use crawlgait_core::gait::cost::{CostModel, CostSettings, GaitProblem};
 use crawlgait_core::gait::spline::{GaitParameterization, Parameterization, Seed12};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::optimize::{
-    Cmaes, CmaesSettings, Executor, ExecutorSettings, GaSettings, GeneticAlgorithm,
+    Cmaes, CmaesSettings, Evaluation, Executor, ExecutorSettings, GaSettings, GeneticAlgorithm,
+    Problem, evaluate_population, random,
 };
 use crawlgait_core::statics::grid::Grid3;
 use crawlgait_core::statics::table::{PoseRecord, PoseStatus, TorqueTable};
 use crawlgait_core::units::deg_to_rad;
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -64,6 +65,10 @@ fn synthetic_table() -> TorqueTable {
     .unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Population size of the throughput bench (MATLAB ga's default for up to 5 variables is 50, 200
+/// above: the gait has 9 or 12).
+const POPULATION: usize = 200;
+
 fn setup() -> (CostModel, Vec<f64>) {
     let table = match vrep_path() {
         Some(path) => {
@@ -103,7 +108,51 @@ fn benches(c: &mut Criterion) {
         })
     });
 
+    c.bench_function("cost_evaluation_reference_101_samples", |b| {
+        b.iter(|| {
+            black_box(
+                cost.evaluate_reference(black_box(&nominal), &mut scratch)
+                    .unwrap_or_else(|e| panic!("{e}")),
+            )
+        })
+    });
+
     let problem = GaitProblem::new(&cost).unwrap_or_else(|e| panic!("{e}"));
+    // A population of 200 as the GA scores it: half perturbations of the nominal gait, half
+    // uniform in the bounds (mostly infeasible, the same work per sample).
+    let population = POPULATION;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (lower, upper) = (problem.bounds().lower(), problem.bounds().upper());
+    let points: Vec<f64> = (0..population)
+        .flat_map(|k| {
+            let point: Vec<f64> = (0..lower.len())
+                .map(|j| {
+                    let u = random::uniform(&mut rng);
+                    if k % 2 == 0 {
+                        (nominal[j] + 0.1 * (upper[j] - lower[j]) * (u - 0.5))
+                            .clamp(lower[j], upper[j])
+                    } else {
+                        lower[j] + u * (upper[j] - lower[j])
+                    }
+                })
+                .collect();
+            point
+        })
+        .collect();
+    let mut results = vec![Evaluation::worst(); population];
+    let mut scratches = Vec::new();
+    let mut group = c.benchmark_group("cost_population_200");
+    group.throughput(Throughput::Elements(population as u64));
+    for (name, parallel) in [("sequential", false), ("parallel_rayon", true)] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                evaluate_population(&problem, &points, &mut results, &mut scratches, parallel);
+                black_box(results[0])
+            })
+        });
+    }
+    group.finish();
+
     let mut group = c.benchmark_group("cost_optimizer_runs");
     group.sample_size(10);
     group.bench_function("ga_matlab_defaults_to_stopping_rule", |b| {

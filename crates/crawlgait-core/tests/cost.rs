@@ -15,7 +15,7 @@ mod common;
 use approx::assert_relative_eq;
 use crawlgait_core::Error;
 use crawlgait_core::gait::cost::{CostBreakdown, CostModel, CostSettings, GaitProblem};
-use crawlgait_core::gait::spline::{GaitParameterization, Parameterization, Seed12};
+use crawlgait_core::gait::spline::{Code9, GaitParameterization, Parameterization, Seed12};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::optimize::{
     Cmaes, CmaesSettings, Executor, ExecutorSettings, GaSettings, GeneticAlgorithm,
@@ -346,6 +346,130 @@ proptest! {
         prop_assert!(b.violation_measure >= total);
         prop_assert!(b.violation_measure >= 0.0 && total >= 0.0);
         prop_assert!(b.torque_cost.is_finite() && b.torque_cost >= 0.0);
+    }
+}
+
+/// Tolerances of the fast cost against the reference evaluation: the two differ only in the
+/// rounding of the trilinear weights (products of the axis fractions against nested linear
+/// interpolations), so the torque cost agrees to 1e-12 relative and every indicator time exactly
+/// (the fast path's "safe cell" shortcut only skips cells where no indicator can turn on).
+const FAST_RELATIVE: f64 = 1e-12;
+
+fn assert_fast_equals_reference(cost: &CostModel, params: &[f64]) {
+    let mut scratch = cost.scratch();
+    let fast = cost
+        .evaluate(params, &mut scratch)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let reference = cost
+        .evaluate_reference(params, &mut scratch)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let close = |a: f64, b: f64| (a - b).abs() <= FAST_RELATIVE * (1.0 + a.abs().max(b.abs()));
+    assert!(
+        close(fast.torque_cost, reference.torque_cost),
+        "torque cost {} vs reference {}",
+        fast.torque_cost,
+        reference.torque_cost
+    );
+    let (f, r) = (fast.violations, reference.violations);
+    for (name, a, b) in [
+        ("theta3", f.theta3_range_s, r.theta3_range_s),
+        ("theta4", f.theta4_range_s, r.theta4_range_s),
+        ("alpha", f.alpha_range_s, r.alpha_range_s),
+        ("hip", f.hip_height_s, r.hip_height_s),
+        ("rate", f.alpha_rate_s, r.alpha_rate_s),
+        ("limits", f.joint_limits_s, r.joint_limits_s),
+        ("floor", f.body_in_floor_s, r.body_in_floor_s),
+        ("no torque", f.no_torque_s, r.no_torque_s),
+    ] {
+        assert!(close(a, b), "{name} violation {a} s vs reference {b} s");
+    }
+    assert!(close(fast.violation_measure, reference.violation_measure));
+    assert!(close(fast.seed_total, reference.seed_total));
+}
+
+/// A synthetic table with a patch of unsolved poses (so some cells cannot be interpolated).
+fn synthetic_table_with_holes() -> TorqueTable {
+    let mut table = synthetic_table(Grid3::table1(), smooth_torques);
+    for (index, pose) in table.poses.iter_mut().enumerate() {
+        let (i3, i4, ia) = table.grid.indices(index);
+        if (8..11).contains(&i3) && (5..9).contains(&i4) && ia % 7 == 3 {
+            pose.status = PoseStatus::Infeasible;
+            pose.torques_nm.iter_mut().for_each(|t| *t = f64::NAN);
+        }
+    }
+    table
+}
+
+/// The cost models the fast path is checked on: Seed12 and Code9 on the synthetic table with
+/// holes, and on the V-REP table when present (real non-Ok poses and joint-limit violations).
+fn fast_check_models() -> &'static Vec<CostModel> {
+    static MODELS: std::sync::OnceLock<Vec<CostModel>> = std::sync::OnceLock::new();
+    MODELS.get_or_init(|| {
+        let model = nao();
+        let mut tables = vec![synthetic_table_with_holes()];
+        tables.extend(vrep_table());
+        let mut models = Vec::new();
+        for table in &tables {
+            for gait in [
+                GaitParameterization::Seed12(seed12(-30.0, -88.0, 1.0)),
+                GaitParameterization::Code9(Code9::default()),
+            ] {
+                for joint_limits in [true, false] {
+                    let settings = CostSettings {
+                        joint_limits,
+                        ..Default::default()
+                    };
+                    models.push(
+                        CostModel::new(&model, table, gait, settings)
+                            .unwrap_or_else(|e| panic!("{e}")),
+                    );
+                }
+            }
+        }
+        models
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// The fast cost equals the straightforward reference evaluation on random parameter
+    /// vectors: uniform in the bounds widened by a quarter of their range on each side (so gaits
+    /// leave the table and are clamped), and near the grid-centre nominal gait (mostly inside).
+    #[test]
+    fn fast_cost_equals_the_reference_evaluation(
+        unit in prop::collection::vec(-0.25f64..1.25, 12),
+        near_nominal in any::<bool>(),
+    ) {
+        for cost in fast_check_models() {
+            let (lower, upper) = cost.parameterization.bounds();
+            let nominal = cost
+                .parameterization
+                .nominal_parameters(deg_to_rad(20.0), deg_to_rad(-7.5));
+            let params: Vec<f64> = (0..lower.len())
+                .map(|j| {
+                    let range = upper[j] - lower[j];
+                    if near_nominal {
+                        nominal[j] + 0.2 * range * (unit[j] - 0.5)
+                    } else {
+                        lower[j] + range * unit[j]
+                    }
+                })
+                .collect();
+            assert_fast_equals_reference(cost, &params);
+        }
+    }
+}
+
+#[test]
+fn fast_cost_equals_the_reference_on_the_nominal_gaits() {
+    for cost in fast_check_models() {
+        for (theta3, theta4) in [(20.0, -7.5), (16.5, 27.5), (-5.0, -30.0), (45.0, 15.0)] {
+            let params = cost
+                .parameterization
+                .nominal_parameters(deg_to_rad(theta3), deg_to_rad(theta4));
+            assert_fast_equals_reference(cost, &params);
+        }
     }
 }
 

@@ -33,6 +33,8 @@ use crate::statics::table::TorqueTable;
 use crate::units::deg_to_rad;
 use crate::{Error, Result};
 
+mod kernel;
+
 /// Settings of the cost (4.29-4.35).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -144,6 +146,8 @@ const HIP: usize = 4;
 const LIMIT_MARGIN: usize = 5;
 const LOWEST: usize = 6;
 const CHANNELS: usize = 7;
+const _: () =
+    assert!(CHANNELS > kernel::TORQUES && CHANNELS <= kernel::TORQUES + kernel::INDICATORS);
 /// Tolerance (rad, m) of the limit and floor indicators.
 const INDICATOR_TOLERANCE: f64 = 1e-6;
 
@@ -151,6 +155,7 @@ const INDICATOR_TOLERANCE: f64 = 1e-6;
 #[derive(Debug, Clone)]
 pub struct CostModel {
     interpolant: GridInterpolator,
+    fast: kernel::CostGrid,
     /// The gait parameterization.
     pub parameterization: GaitParameterization,
     /// Settings.
@@ -252,6 +257,25 @@ impl CostModel {
         ]
         .map(String::from)
         .to_vec();
+        let hip_threshold_m = hip_floor_contact_height(model);
+        let fast = kernel::CostGrid::new(
+            &grid,
+            channels,
+            &values,
+            &ok,
+            kernel::IndicatorThresholds {
+                lowest_allowed: [
+                    hip_threshold_m,
+                    if settings.joint_limits {
+                        -INDICATOR_TOLERANCE
+                    } else {
+                        f64::NEG_INFINITY
+                    },
+                    -INDICATOR_TOLERANCE,
+                    f64::NEG_INFINITY,
+                ],
+            },
+        );
         let interpolant =
             GridInterpolator::new(grid, names, values, &ok, InterpolationMethod::Trilinear)?;
         let n = settings.samples;
@@ -264,8 +288,9 @@ impl CostModel {
         let (alpha_start, alpha_end) = alpha_ends(&parameterization);
         Ok(Self {
             interpolant,
+            fast,
             parameterization,
-            hip_threshold_m: hip_floor_contact_height(model),
+            hip_threshold_m,
             table_ranges_rad: [
                 [grid.theta3.min, grid.theta3.max()],
                 [grid.theta4.min, grid.theta4.max()],
@@ -284,8 +309,90 @@ impl CostModel {
         vec![([0.0; 3], [0.0; 3]); self.times.len()]
     }
 
-    /// The breakdown of the gait with parameters `params`.
+    /// The breakdown of the gait with parameters `params`. Allocation-free (`samples` is the
+    /// scratch from [`CostModel::scratch`]); the inner loop is the specialised trilinear kernel
+    /// (`cost/kernel.rs`), equal to [`CostModel::evaluate_reference`] up to rounding.
     pub fn evaluate(
+        &self,
+        params: &[f64],
+        samples: &mut [AnglesAndRates],
+    ) -> Result<CostBreakdown> {
+        self.parameterization
+            .sample_into(params, &self.times, samples)?;
+        let mut b = CostBreakdown::default();
+        let mut v = Violations::default();
+        let mut measure = 0.0;
+        let w = self.settings.weights;
+        let tol = 1e-9;
+        let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
+        let [a_low, a_high] = self.alpha_range;
+        let joint_limits = self.settings.joint_limits;
+        for ((angles, rates), &weight) in samples.iter().zip(&self.quadrature) {
+            let [t3, t4, a] = *angles;
+            let mut excess = 0.0;
+            let e3 = (t3_low - t3).max(t3 - t3_high);
+            if e3 > tol {
+                v.theta3_range_s += weight;
+                excess += e3;
+            }
+            let e4 = (t4_low - t4).max(t4 - t4_high);
+            if e4 > tol {
+                v.theta4_range_s += weight;
+                excess += e4;
+            }
+            let ea = (a_low - a).max(a - a_high);
+            if ea > tol {
+                v.alpha_range_s += weight;
+                excess += ea;
+            }
+            if rates[2] >= 0.0 {
+                v.alpha_rate_s += weight;
+                excess += rates[2] + 1e-3;
+            }
+            match self.fast.evaluate(t3, t4, a) {
+                None => {
+                    v.no_torque_s += weight;
+                    excess += 1.0;
+                }
+                Some(kernel::Interpolated {
+                    torques: out,
+                    indicators,
+                }) => {
+                    let c_tau = w[0] * out[0] * out[0]
+                        + w[1] * out[1] * out[1]
+                        + w[2] * out[2] * out[2]
+                        + w[3] * out[3] * out[3];
+                    b.torque_cost += weight * c_tau;
+                    let [hip, margin, lowest, _] = indicators;
+                    let below = self.hip_threshold_m - hip;
+                    if below > 0.0 {
+                        v.hip_height_s += weight;
+                        excess += below;
+                    }
+                    if joint_limits && margin < -INDICATOR_TOLERANCE {
+                        v.joint_limits_s += weight;
+                        excess -= margin;
+                    }
+                    if lowest < -INDICATOR_TOLERANCE {
+                        v.body_in_floor_s += weight;
+                        excess -= lowest;
+                    }
+                }
+            }
+            measure += weight * excess;
+        }
+        let total = v.total_s();
+        b.violations = v;
+        b.penalty = self.settings.violation_constant * total;
+        b.seed_total = b.torque_cost + b.penalty;
+        b.violation_measure = if total > 0.0 { total + measure } else { 0.0 };
+        Ok(b)
+    }
+
+    /// The same breakdown as [`CostModel::evaluate`], computed the straightforward way (the
+    /// general [`GridInterpolator::evaluate_clamped`] per sample): the reference the fast path is
+    /// tested against (they agree to rounding, see `tests/cost.rs`).
+    pub fn evaluate_reference(
         &self,
         params: &[f64],
         samples: &mut [AnglesAndRates],

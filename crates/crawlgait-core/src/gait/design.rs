@@ -167,3 +167,118 @@ pub fn optimize_gait<O: Observer>(
         cost: breakdown,
     })
 }
+
+/// Stops a run at the first generation whose best point is at least as good (Deb's rules) as a
+/// target, and remembers the evaluations it took.
+struct ReachTarget {
+    target: crate::optimize::Evaluation,
+    reached_at: Option<u64>,
+}
+
+impl Observer for ReachTarget {
+    fn observe(&mut self, state: &crate::optimize::State) -> std::ops::ControlFlow<()> {
+        if state.best.compare(&self.target).is_le() {
+            self.reached_at = Some(state.evaluations);
+            return std::ops::ControlFlow::Break(());
+        }
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+/// How one CMA-ES configuration fared against the GA's best in [`compare_ga_and_cmaes`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CmaesReach {
+    /// The configuration's label.
+    pub label: String,
+    /// Evaluations after which CMA-ES first held a point at least as good as the GA's best
+    /// (Deb's rules: feasibility first, then torque cost); `None` if not within the budget.
+    pub reached_at: Option<u64>,
+    /// Evaluations done (the budget when not reached).
+    pub evaluations: u64,
+    /// The best evaluation CMA-ES found (torque cost and violation measure).
+    pub best: crate::optimize::Evaluation,
+}
+
+impl CmaesReach {
+    /// `reached_at` over the GA's evaluations; infinite when not reached.
+    pub fn ratio(&self, ga_evaluations: u64) -> f64 {
+        match self.reached_at {
+            Some(e) => e as f64 / ga_evaluations.max(1) as f64,
+            None => f64::INFINITY,
+        }
+    }
+}
+
+/// One seed of the GA vs CMA-ES comparison on the gait problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizerComparison {
+    /// The RNG seed of both runs.
+    pub seed: u64,
+    /// The GA's best (MATLAB defaults, run to its stopping rule).
+    pub ga_best: crate::optimize::Evaluation,
+    /// The GA's evaluations.
+    pub ga_evaluations: u64,
+    /// The GA's stopping rule.
+    pub ga_termination: crate::optimize::TerminationReason,
+    /// The GA run's wall-clock time (non-deterministic).
+    pub ga_elapsed: std::time::Duration,
+    /// Each CMA-ES configuration, in the order given.
+    pub cmaes: Vec<CmaesReach>,
+}
+
+/// Runs the GA (MATLAB defaults, population 200 for the gait's 9 or 12 variables, to its
+/// stopping rule) from `start`, then each CMA-ES configuration of `cmaes` (with IPOP restarts)
+/// with the same seed, stopped as soon as its best is at least as good as the GA's final best or
+/// after `budget_factor` times the GA's evaluations. Both start from `start` (the GA has it in
+/// its initial population, CMA-ES uses it as its first mean unless the settings give another).
+pub fn compare_ga_and_cmaes(
+    cost: &CostModel,
+    start: &[f64],
+    seed: u64,
+    cmaes: &[(String, CmaesSettings)],
+    budget_factor: u64,
+) -> Result<OptimizerComparison> {
+    let problem = GaitProblem::new(cost)?;
+    let ga = GeneticAlgorithm::new(GaSettings {
+        initial_points: vec![start.to_vec()],
+        ..GaSettings::default()
+    })?;
+    let ga_result = Executor::new(&problem, ga, ExecutorSettings::default())
+        .run(&mut ChaCha8Rng::seed_from_u64(seed))?;
+    let budget = budget_factor.max(1) * ga_result.evaluations;
+    let mut reaches = Vec::with_capacity(cmaes.len());
+    for (label, settings) in cmaes {
+        let mut observer = ReachTarget {
+            target: ga_result.evaluation,
+            reached_at: None,
+        };
+        let solver = Cmaes::new(CmaesSettings {
+            initial_point: settings
+                .initial_point
+                .clone()
+                .or_else(|| Some(start.to_vec())),
+            ..settings.clone()
+        })?;
+        let settings = ExecutorSettings {
+            max_evaluations: Some(budget),
+            ..ExecutorSettings::default()
+        };
+        let result = Executor::new(&problem, solver, settings)
+            .observe(&mut observer)
+            .run(&mut ChaCha8Rng::seed_from_u64(seed))?;
+        reaches.push(CmaesReach {
+            label: label.clone(),
+            reached_at: observer.reached_at,
+            evaluations: result.evaluations,
+            best: result.evaluation,
+        });
+    }
+    Ok(OptimizerComparison {
+        seed,
+        ga_best: ga_result.evaluation,
+        ga_evaluations: ga_result.evaluations,
+        ga_termination: ga_result.termination,
+        ga_elapsed: ga_result.elapsed,
+        cmaes: reaches,
+    })
+}
