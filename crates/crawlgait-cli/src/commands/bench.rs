@@ -6,15 +6,19 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
-use crawlgait_core::gait::cost::{CostModel, CostSettings};
-use crawlgait_core::gait::design::{NoObserver, OptimizerKind, optimize_gait};
-use crawlgait_core::gait::spline::{GaitParameterization, Parameterization, Seed12};
+use crawlgait_core::gait::cost::{CostModel, CostSettings, GaitProblem};
+use crawlgait_core::gait::design::{
+    NoObserver, OptimizerKind, best_nominal_gait, compare_ga_and_cmaes, optimize_gait,
+};
+use crawlgait_core::gait::spline::{Code9, GaitParameterization, Parameterization, Seed12};
 use crawlgait_core::kinematics::center_of_mass::center_of_mass;
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::kinematics::crawl_pose::closed_chain_configuration;
 use crawlgait_core::kinematics::forward::forward_kinematics;
+use crawlgait_core::optimize::{CmaesSettings, Evaluation, Problem, evaluate_population};
 use crawlgait_core::statics::gravity::{default_gravity, generalized_gravity_fixed};
 use crawlgait_core::statics::grid::Grid3;
+use crawlgait_core::statics::grid::GridAxis;
 use crawlgait_core::statics::quasi_static::StaticsSettings;
 use crawlgait_core::statics::table_builder::{build_torque_table, pose_statics};
 use crawlgait_core::units::deg_to_rad;
@@ -116,11 +120,34 @@ pub fn run(args: &BenchCommand) -> Result<()> {
         let _ = black_box(cost.evaluate(black_box(&x), &mut scratch));
     });
     show("one gait cost evaluation (101 samples)", one);
-    println!(
-        "{:<58} {:>12.0} /s",
-        "  cost evaluations per second, all threads (estimate)",
-        rayon::current_num_threads() as f64 / one.as_secs_f64()
+    let reference = per_call(r, 20_000, || {
+        let _ = black_box(cost.evaluate_reference(black_box(&x), &mut scratch));
+    });
+    show(
+        "  the same, straightforward reference evaluation",
+        reference,
     );
+    let problem = GaitProblem::new(&cost)?;
+    let population = spread_population(&problem, &x, 200);
+    for (name, parallel) in [("one thread", false), ("all threads (rayon)", true)] {
+        let mut results = vec![Evaluation::worst(); 200];
+        let mut scratches = Vec::new();
+        let per_population = per_call(r, 50, || {
+            evaluate_population(
+                &problem,
+                &population,
+                &mut results,
+                &mut scratches,
+                parallel,
+            );
+            black_box(results[0]);
+        });
+        println!(
+            "{:<58} {:>12.0} /s",
+            format!("  cost evaluations per second, population 200, {name}"),
+            200.0 / per_population.as_secs_f64()
+        );
+    }
     for kind in [OptimizerKind::Ga, OptimizerKind::Cmaes] {
         let start = Instant::now();
         let result = optimize_gait(&cost, kind, 1, Some(x.clone()), Some(200_000), NoObserver)?;
@@ -131,6 +158,159 @@ pub fn run(args: &BenchCommand) -> Result<()> {
             ),
             start.elapsed(),
         );
+    }
+    optimizers_on_the_gait_problem(&model, &table)?;
+    Ok(())
+}
+
+/// `count` points (rows) for the throughput measurement: half near `centre` (a tenth of each
+/// range), half spread over the bounds, like a GA population in its first generations. A fixed
+/// low-discrepancy sequence (golden-ratio steps), so every run measures the same points.
+fn spread_population(problem: &GaitProblem<'_>, centre: &[f64], count: usize) -> Vec<f64> {
+    let (lower, upper) = (problem.bounds().lower(), problem.bounds().upper());
+    let mut points = Vec::with_capacity(count * lower.len());
+    let mut u = 0.5_f64;
+    for k in 0..count {
+        for j in 0..lower.len() {
+            u = (u + 0.618_033_988_749_895).fract();
+            let range = upper[j] - lower[j];
+            points.push(if k % 2 == 0 {
+                (centre[j] + 0.1 * range * (u - 0.5)).clamp(lower[j], upper[j])
+            } else {
+                lower[j] + u * range
+            });
+        }
+    }
+    points
+}
+
+/// The CMA-ES settings compared with the GA: the defaults, and variants justified by the
+/// problem rather than tuned to a seed.
+fn cmaes_variants() -> Vec<(String, CmaesSettings)> {
+    let base = CmaesSettings::default();
+    vec![
+        (
+            "defaults (sigma0 0.3, lambda 4 + 3 ln n, IPOP)".to_string(),
+            base.clone(),
+        ),
+        (
+            "sigma0 0.1 (the start is the best nominal gait)".to_string(),
+            CmaesSettings {
+                initial_step_size: 0.1,
+                ..base.clone()
+            },
+        ),
+        (
+            "lambda 32 (rugged cost: trilinear table, indicators)".to_string(),
+            CmaesSettings {
+                population_size: Some(32),
+                ..base
+            },
+        ),
+    ]
+}
+
+/// Median of a non-empty list (mean of the middle two for an even count).
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Seeds of the optimizer comparison.
+const COMPARISON_SEEDS: u64 = 5;
+/// CMA-ES gets at most this many times the GA's evaluations.
+const BUDGET_FACTOR: u64 = 10;
+
+/// Issue #5 item 7 (c): the GA (MATLAB defaults, population 200, to its stopping rule) against
+/// CMA-ES with restarts on the gait problem, both from the best nominal gait: how many
+/// evaluations CMA-ES needs to first reach the GA's final best (Deb's rules), per seed, and the
+/// median ratio.
+fn optimizers_on_the_gait_problem(
+    model: &CrawlModel,
+    table: &crawlgait_core::statics::table::TorqueTable,
+) -> Result<()> {
+    println!();
+    println!(
+        "optimizers on the gait problem (this table, alpha -45 -> -88 deg, T = 1 s, seeds 1..={COMPARISON_SEEDS})"
+    );
+    println!(
+        "  CMA-ES evaluations to first reach the GA's best (Deb's rules) / GA evaluations; target <= 0.2"
+    );
+    let (start_rad, end_rad) = (deg_to_rad(-45.0), deg_to_rad(-88.0));
+    let range = |a: &GridAxis| [a.min, a.max()];
+    let gaits = [
+        (
+            "seed12",
+            GaitParameterization::Seed12(Seed12 {
+                alpha_start_rad: start_rad,
+                alpha_end_rad: end_rad,
+                duration_s: 1.0,
+                theta3_range_rad: range(&table.grid.theta3),
+                theta4_range_rad: range(&table.grid.theta4),
+            }),
+        ),
+        (
+            "code9",
+            GaitParameterization::Code9(Code9 {
+                alpha_start_rad: start_rad,
+                alpha_end_rad: end_rad,
+                ..Code9::default()
+            }),
+        ),
+    ];
+    let nodes = |axis: &GridAxis| -> Vec<f64> { (0..axis.count).map(|i| axis.value(i)).collect() };
+    let variants = cmaes_variants();
+    for (name, parameterization) in gaits {
+        let cost = CostModel::new(model, table, parameterization, CostSettings::default())?;
+        let start = best_nominal_gait(
+            &cost,
+            &nodes(&table.grid.theta3),
+            &nodes(&table.grid.theta4),
+        )?
+        .parameters;
+        println!("  {name}:");
+        let mut ratios: Vec<Vec<f64>> = vec![Vec::new(); variants.len()];
+        for seed in 1..=COMPARISON_SEEDS {
+            let c = compare_ga_and_cmaes(&cost, &start, seed, &variants, BUDGET_FACTOR)?;
+            println!(
+                "    seed {seed}: GA best cost {:.6} violation {:.3e}, {} evaluations, {:.1} ms ({})",
+                c.ga_best.cost,
+                c.ga_best.violation,
+                c.ga_evaluations,
+                c.ga_elapsed.as_secs_f64() * 1e3,
+                c.ga_termination
+            );
+            for (k, reach) in c.cmaes.iter().enumerate() {
+                let ratio = reach.ratio(c.ga_evaluations);
+                ratios[k].push(ratio);
+                let outcome = match reach.reached_at {
+                    Some(e) => format!("reached after {e} evaluations, ratio {ratio:.3}"),
+                    None => format!(
+                        "not reached in {} evaluations (best cost {:.6} violation {:.3e})",
+                        reach.evaluations, reach.best.cost, reach.best.violation
+                    ),
+                };
+                println!("      CMA-ES {}: {outcome}", reach.label);
+            }
+        }
+        for ((label, _), mut r) in variants.iter().zip(ratios) {
+            let m = median(&mut r);
+            let shown = if m.is_finite() {
+                format!("{m:.3}")
+            } else {
+                format!("not reached (> {BUDGET_FACTOR})")
+            };
+            let verdict = if m <= 0.2 { "meets 1/5" } else { "misses 1/5" };
+            println!("    median ratio, CMA-ES {label}: {shown} ({verdict})");
+        }
     }
     Ok(())
 }

@@ -21,6 +21,14 @@
 //! grid from the full-body poses of the crawl model (cheap in the inner loop). A signed margin
 //! interpolates across a limit boundary without flagging the safe side, as a clipped excess would.
 //! [`CostModel::exact_violations`] re-checks a gait's samples with the exact poses.
+//!
+//! Speed: [`CostModel::evaluate`] runs a specialised trilinear kernel (`cost/kernel.rs`: corner
+//! weights once per sample for all channels, torques and indicator channels stored apart, cells
+//! whose corners all clear every indicator threshold skip the indicator channels) and allocates
+//! nothing. [`CostModel::evaluate_reference`] is the straightforward evaluation through
+//! [`GridInterpolator::evaluate_clamped`]; the two agree to 1e-12 relative in the torque cost and
+//! exactly in every indicator time (property-tested in `tests/cost.rs`). Callgrind, V-REP table,
+//! Seed12 grid-centre nominal gait: about 48k instructions per evaluation against 80k.
 
 use serde::{Deserialize, Serialize};
 
