@@ -130,6 +130,7 @@ impl Violations {
             + self.hip_height_s
             + self.alpha_rate_s
             + self.joint_limits_s
+            + self.body_in_floor_s
             + self.no_torque_s
     }
 }

@@ -156,49 +156,45 @@ pub fn choose_elbow_distance(
             Ok(low.min(lowest_body_point(&scratch, &mut ws, &mut q, poses[i])?))
         })
     };
-    let mut best: Option<(f64, f64, usize, Vec<f64>)> = None;
+    let mut best: Option<(f64, f64)> = None;
     for _ in 0..MAX_ROUNDS {
         let d_star = maximize(low, high, |d| candidate_clearance(d, &candidates))?;
         let on_candidates = candidate_clearance(d_star, &candidates)?;
         let full = grid_lowest_body_points(model, d_star, poses)?;
-        let (index, clearance) = lowest(&full);
+        let (_, clearance) = lowest(&full);
         let certified = clearance >= on_candidates - 1e-12;
         if !certified {
             add_lowest(&full, &mut candidates);
         }
         if best.as_ref().is_none_or(|b| clearance > b.1) {
-            best = Some((d_star, clearance, index, full));
+            best = Some((d_star, clearance));
         }
         if certified {
             break;
         }
     }
-    let Some((mut elbow_distance, mut clearance, mut index, mut full)) = best else {
+    let Some((best_distance, best_clearance)) = best else {
         return Err(Error::invalid_parameter(
             "elbow distance grid",
             0,
             "no search round ran",
         ));
     };
-    let max_clearance = (elbow_distance, clearance);
-    let mut body_interval = None;
-    if clearance < -BODY_FLOOR_TOLERANCE {
-        elbow_distance = 0.5 * (low + high);
-        full = grid_lowest_body_points(model, elbow_distance, poses)?;
-        (index, clearance) = lowest(&full);
+    let max_clearance = (best_distance, best_clearance);
+    let (elbow_distance, body_interval) = if best_clearance < -BODY_FLOOR_TOLERANCE {
+        (0.5 * (low + high), None)
     } else {
         let clear = |d: f64| -> Result<bool> {
             Ok(lowest(&grid_lowest_body_points(model, d, poses)?).1 >= -BODY_FLOOR_TOLERANCE)
         };
         let ends = (
-            clear_end(elbow_distance, low, &clear)?,
-            clear_end(elbow_distance, high, &clear)?,
+            clear_end(best_distance, low, &clear)?,
+            clear_end(best_distance, high, &clear)?,
         );
-        elbow_distance = 0.5 * (ends.0 + ends.1);
-        body_interval = Some(ends);
-        full = grid_lowest_body_points(model, elbow_distance, poses)?;
-        (index, clearance) = lowest(&full);
-    }
+        (0.5 * (ends.0 + ends.1), Some(ends))
+    };
+    let full = grid_lowest_body_points(model, elbow_distance, poses)?;
+    let (index, clearance) = lowest(&full);
     Ok(ElbowDistanceChoice {
         joint_interval,
         body_interval,
