@@ -884,13 +884,18 @@ fn active_set_matches_conic(
     assert!(automatic.equilibrium_residual < 1e-9, "{label}");
     check_definition(model, ws, contacts, &settings, &automatic);
     assert_within_cones(contacts, &automatic, settings.friction_coefficient, 1e-6);
-    // Some contact really lifted off (exactly zero force).
+    // Some bound really is active: a contact lifted off (exactly zero force) or slides (on its
+    // cone surface, to rounding).
+    let mu = settings.friction_coefficient;
     assert!(
-        automatic.contact_forces_n.iter().any(|f| f.norm() == 0.0),
+        automatic.contact_forces_n.iter().any(|f| f.norm() == 0.0
+            || (f.xy().norm() - mu * f.z).abs() <= 1e-9 * (1.0 + f.norm())),
         "{label}"
     );
     // An Optimal active-set answer proves feasibility, so Clarabel must find it too.
     assert_eq!(conic.status, StaticsStatus::Optimal, "{label}");
+    // Torques within 1e-6 N m, or 1e-6 of the weight-scaled torque norm when that is larger.
+    let scale = 1e-6 * conic.objective.sqrt().max(1.0);
     for (j, (a, b)) in automatic
         .joint_torques_nm
         .iter()
@@ -898,7 +903,7 @@ fn active_set_matches_conic(
         .enumerate()
     {
         assert!(
-            (a - b).abs() < 1e-6,
+            (a - b).abs() < scale,
             "{label} {}: active set {a} vs conic {b}",
             model.joints()[j].name
         );
@@ -989,8 +994,9 @@ fn active_set_equals_conic_on_table1_crawl_poses() {
         "Table 1 sample: {reachable} reachable, {active_set} active set, {clarabel} clarabel"
     );
     assert!(reachable > 100);
+    // With sliding contacts in the working set, nearly every pose is certified without Clarabel.
     assert!(
-        5 * active_set >= reachable,
+        10 * active_set >= 9 * reachable,
         "{active_set} of {reachable} on the active-set path"
     );
 }

@@ -49,6 +49,7 @@ pub mod closed_form;
 pub mod conic;
 pub mod scratch;
 pub mod settings;
+pub mod sliding;
 pub mod solve;
 
 pub use scratch::StaticsScratch;

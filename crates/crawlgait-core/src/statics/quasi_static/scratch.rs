@@ -42,10 +42,6 @@ pub struct StaticsScratch {
     pub(crate) regularization: f64,
     /// Joint torques before folding, nq.
     pub(crate) torques: DVector<f64>,
-    /// Unmasked `A` while the active-set loop zeroes dropped contacts' columns, 6 x 3n.
-    pub(crate) saved_balance: DMatrix<f64>,
-    /// Unmasked `B` while the active-set loop runs, nq x 3n.
-    pub(crate) saved_weighted_map: DMatrix<f64>,
 }
 
 impl StaticsScratch {
@@ -71,8 +67,6 @@ impl StaticsScratch {
             forces: DVector::zeros(m),
             regularization: 0.0,
             torques: DVector::zeros(nq),
-            saved_balance: DMatrix::zeros(BASE_DOF, m),
-            saved_weighted_map: DMatrix::zeros(nq, m),
         }
     }
 

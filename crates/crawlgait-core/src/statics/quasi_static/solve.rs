@@ -3,9 +3,9 @@
 
 use nalgebra::Vector3;
 
-use super::active_set::{ActiveSetOutcome, solve_active_set};
 use super::closed_form::{assemble, balance_residual, solve_closed_form};
 use super::conic::{ConicOutcome, solve_conic, tangent_basis};
+use super::sliding::solve_working_set;
 use super::{
     ACTIVE_BOUND_RELATIVE, CONE_TOLERANCE_RELATIVE, CONIC_CONE_TOLERANCE_RELATIVE, Contact,
     EQUILIBRIUM_TOLERANCE, StaticsMethod, StaticsScratch, StaticsSettings, StaticsSolution,
@@ -94,23 +94,17 @@ pub fn solve_quasi_static_into(
         return Ok(());
     }
 
-    // Contacts that pull: drop them and re-solve, exactly (see `active_set`).
-    if closed_form_ok && balanced && settings.method == StaticsMethod::Automatic {
-        let outcome = solve_active_set(
-            contacts,
-            mu,
-            settings.force_regularization,
-            tolerance,
-            scratch,
-        );
-        if let ActiveSetOutcome::Optimal { .. } = outcome {
-            finish(model, settings, scratch, out);
-            out.status = StaticsStatus::Optimal;
-            out.solver = "active-set";
-            out.bounds_active =
-                min_cone_slack(contacts, mu, scratch) <= ACTIVE_BOUND_RELATIVE * weight;
-            return Ok(());
-        }
+    // Contacts that lift off or slide: the exact working-set method (see `sliding`).
+    if closed_form_ok
+        && balanced
+        && settings.method == StaticsMethod::Automatic
+        && solve_working_set(contacts, mu, tolerance, scratch).is_some()
+    {
+        finish(model, settings, scratch, out);
+        out.status = StaticsStatus::Optimal;
+        out.solver = "active-set";
+        out.bounds_active = min_cone_slack(contacts, mu, scratch) <= ACTIVE_BOUND_RELATIVE * weight;
+        return Ok(());
     }
 
     // The closed-form forces stay in `out` for diagnosis unless the conic solve succeeds.
