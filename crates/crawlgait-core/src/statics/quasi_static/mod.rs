@@ -29,12 +29,13 @@
 //!    `eps ||f*||^2`, so the weighted torques move by at most `sqrt(eps) ||f*||` (about
 //!    1e-5 N m for the Nao with the default 1e-10; the tests measure it). If every contact
 //!    satisfies its bounds, this is the answer.
-//! 2. Otherwise, if some contacts pull, the *active set* ([`active_set`]): drop the pulling
-//!    contacts (force zero: they lift off), re-solve the closed form on the others, add back a
-//!    dropped contact whose KKT multiplier says it should carry load, and repeat. When the final
-//!    set is balanced, every kept contact lies inside its friction cone and every dropped one
-//!    satisfies its dual condition, the result is the exact optimum of the cone program (proof in
-//!    [`active_set`]). This is the usual case in the Nao's crawl (the inner toe corners lift off).
+//! 2. Otherwise the *working set* ([`sliding`]): every contact is free, dropped (it lifts off,
+//!    force zero) or sliding (on its friction-cone surface along a slip direction); the
+//!    equality-constrained problem of each working set is solved exactly (null-space method),
+//!    the slip directions by a globalised Newton iteration, and the result is accepted only with
+//!    a duality-gap certificate bounding the weighted torques' distance to the exact optimum of
+//!    the cone program (the lift-off-only proof is in [`active_set`]). This covers both cases of
+//!    the Nao's crawl: the inner toe corners lift off, and a toe or forearm point slides.
 //! 3. Otherwise *conic* ([`conic`]): the same objective as a QP with second-order cones (friction)
 //!    and a zero cone (balance), solved by Clarabel, then projected back onto the balance
 //!    equations so that the residual is at rounding level.
@@ -133,10 +134,10 @@ pub struct StaticsSolution {
     pub objective: f64,
     /// Whether some contact bound is active in the solution: a contact lifts off or sits on its
     /// friction cone (slack below [`ACTIVE_BOUND_RELATIVE`] times the weight). Always false on the
-    /// closed-form path; true on the active-set path whenever a contact was dropped.
+    /// closed-form path; true on the active-set path whenever a contact was dropped or slides.
     pub bounds_active: bool,
-    /// `"closed-form"` (no bound active), `"active-set"` (closed form with the lifting contacts
-    /// dropped, certified optimal) or `"clarabel"`.
+    /// `"closed-form"` (no bound active), `"active-set"` (the working set of lifting and
+    /// sliding contacts of [`sliding`], certified optimal) or `"clarabel"`.
     pub solver: &'static str,
 }
 

@@ -1,5 +1,5 @@
-//! The entry points: closed form first, then the active set over lifting contacts, conic when
-//! neither certifies the optimum.
+//! The entry points: closed form first, then the working set of lifting and sliding contacts,
+//! conic when neither certifies the optimum.
 
 use nalgebra::Vector3;
 
