@@ -61,9 +61,11 @@ use super::conic::tangent_basis;
 use super::{Contact, EQUILIBRIUM_TOLERANCE, StaticsScratch};
 use crate::kinematics::jacobian::BASE_DOF;
 
-/// Accept the working-set result when the weighted torques are provably within this much (N m,
-/// times `max(1, sqrt(objective))`) of the exact optimum's: 1e-8, a hundred times below the
-/// 1e-6 N m to which the paths are compared.
+/// Accept the working-set result when the weighted torques (Euclidean norm of `sqrt(W) u`) are
+/// provably within this much (N m, times `max(1, sqrt(objective))`) of the exact optimum's: half
+/// the 1e-6 relative to which the paths are compared. The bound is loose: it also pays for the
+/// squeeze between two contacts on one body, which only the tiny Tikhonov term sees; measured
+/// torque differences to Clarabel are about 1e-11 N m.
 pub const CERTIFICATE_TOLERANCE_RELATIVE: f64 = 5e-7;
 
 /// Largest number of reduced solves in one working-set run.
