@@ -139,7 +139,8 @@ pub struct RunCommand {
     #[arg(long, value_name = "nao|PATH.toml")]
     pub profile: Option<String>,
     /// Horizontal toe-to-elbow distance d_e in metres (default: the middle of the interval over
-    /// which the whole Table 1 grid is reachable with the body above the floor).
+    /// which every Table 1 pose closes with its joints above the floor; see `crawlgait pose`
+    /// for the body's clearance there).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub elbow_distance: Option<f64>,
     /// Grid and statics.
@@ -251,7 +252,8 @@ pub struct CrawlModelChoice {
     pub profile: Option<String>,
     /// Horizontal toe-to-elbow distance d_e in metres. Default: the middle of the interval over
     /// which every pose of the Table 1 grid (theta3 -5..45, theta4 -30..15, alpha -90..-30 deg,
-    /// step 2.5) is reachable with the body above the floor.
+    /// step 2.5) closes with its joints above the floor (no d_e keeps every collision shape out
+    /// of the floor: `crawlgait pose` says how deep).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub elbow_distance: Option<f64>,
 }

@@ -231,6 +231,16 @@ fn pose_at_the_grid_centre_closes_the_chain_on_the_floor() {
     let (lo, hi) = (number(&reach[0]), number(&reach[1]));
     assert!(lo < d_e && d_e < hi, "{lo} < {d_e} < {hi}");
     assert_abs_diff_eq!(d_e, 0.5 * (lo + hi), epsilon = 1e-12);
+    // The body's clearance at that d_e: no d_e keeps every shape out of the floor on the Nao.
+    let choice = &value["elbow_distance_choice"];
+    assert!(choice["body_interval_m"].is_null(), "{choice}");
+    assert_abs_diff_eq!(number(&choice["elbow_distance_m"]), d_e, epsilon = 1e-15);
+    assert!(number(&choice["lowest_body_point_m"]) < 0.0);
+    assert!(
+        number(&choice["max_clearance_lowest_body_point_m"])
+            >= number(&choice["lowest_body_point_m"])
+    );
+    assert!(choice["poses_in_floor"].as_u64().unwrap() > 0);
     let hip = number(&value["hip_height_m"]);
     let top = number(&value["highest_point_m"]);
     assert!(0.0 < hip && hip < top, "hip {hip}, top {top}");
@@ -246,6 +256,7 @@ fn a_given_elbow_distance_is_used_and_has_no_interval() {
     let value = pose_json(&["--elbow-distance", "0.38"]);
     assert_abs_diff_eq!(number(&value["elbow_distance_m"]), 0.38, epsilon = 1e-15);
     assert!(value["reachable_elbow_distance_m"].is_null());
+    assert!(value["elbow_distance_choice"].is_null());
 }
 
 #[test]
@@ -310,7 +321,7 @@ fn pose_text_has_every_section() {
         "theta5",
         "alpha -60.000 deg",
         "elbow distance d_e",
-        "reachable interval",
+        "joints above the floor",
         "LKneePitch",
         "l_toe_left",
         "centre of mass",

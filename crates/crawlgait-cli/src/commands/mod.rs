@@ -57,6 +57,58 @@ pub struct LoadedCrawlModel {
 }
 
 impl LoadedCrawlModel {
+    /// Where the default elbow distance came from, in words (empty when it was given): the joint
+    /// interval, and the body clearance over the grid it was chosen for.
+    pub fn elbow_distance_note(&self) -> String {
+        let (Some((lo, hi)), Some(c)) = (
+            self.reachable_elbow_distance,
+            &self.model.elbow_distance_choice,
+        ) else {
+            return String::new();
+        };
+        let pose = c.lowest_pose.map(crawlgait_core::units::rad_to_deg);
+        let rule = match c.body_interval {
+            Some((a, b)) => format!(
+                "middle of [{a:.4}, {b:.4}] m, where every collision shape of every grid pose \
+                 clears the floor"
+            ),
+            None => format!(
+                "middle of [{lo:.4}, {hi:.4}] m, where every grid pose closes with its joints \
+                 above the floor; no d_e keeps every collision shape out of the floor: here {} of \
+                 the grid poses have one in it, the worst {:.1} mm deep at ({:.1}, {:.1}, {:.1}) \
+                 deg; the least deep worst pose, {:.1} mm, is at d_e {:.4} m",
+                c.poses_in_floor,
+                -c.clearance * 1e3,
+                pose[0],
+                pose[1],
+                pose[2],
+                -c.max_clearance.1 * 1e3,
+                c.max_clearance.0
+            ),
+        };
+        rule
+    }
+
+    /// The elbow-distance choice as JSON (null when the distance was given).
+    pub fn elbow_distance_choice_json(&self) -> serde_json::Value {
+        match (
+            self.reachable_elbow_distance,
+            &self.model.elbow_distance_choice,
+        ) {
+            (Some(_), Some(c)) => serde_json::json!({
+                "joint_interval_m": [c.joint_interval.0, c.joint_interval.1],
+                "body_interval_m": c.body_interval.map(|(a, b)| [a, b]),
+                "elbow_distance_m": c.elbow_distance,
+                "lowest_body_point_m": c.clearance,
+                "lowest_pose_deg": c.lowest_pose.map(crawlgait_core::units::rad_to_deg),
+                "poses_in_floor": c.poses_in_floor,
+                "max_clearance_elbow_distance_m": c.max_clearance.0,
+                "max_clearance_lowest_body_point_m": c.max_clearance.1,
+            }),
+            _ => serde_json::Value::Null,
+        }
+    }
+
     /// The toe-to-elbow distance d_e in use (m).
     pub fn elbow_distance(&self) -> f64 {
         self.model.chain.elbow_distance

@@ -114,6 +114,7 @@ fn pose_json(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> Value {
         "profile": {"spec": loaded.profile_spec, "name": model.profile.name},
         "elbow_distance_m": loaded.elbow_distance(),
         "reachable_elbow_distance_m": loaded.reachable_elbow_distance.map(|(lo, hi)| [lo, hi]),
+        "elbow_distance_choice": loaded.elbow_distance_choice_json(),
         "planar": planar,
         "joints": joints,
         "base": {
@@ -154,22 +155,19 @@ fn pose_text(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> String {
         theta[4],
         rad_to_deg(pose.parameters[2])
     );
-    match loaded.reachable_elbow_distance {
-        Some((lo, hi)) => {
-            let _ = writeln!(
-                s,
-                "elbow distance d_e: {:.6} m (middle of the reachable interval [{lo:.6}, {hi:.6}] m \
-                 of the Table 1 grid)",
-                loaded.elbow_distance()
-            );
-        }
-        None => {
-            let _ = writeln!(
-                s,
-                "elbow distance d_e: {:.6} m (given)",
-                loaded.elbow_distance()
-            );
-        }
+    let note = loaded.elbow_distance_note();
+    if note.is_empty() {
+        let _ = writeln!(
+            s,
+            "elbow distance d_e: {:.6} m (given)",
+            loaded.elbow_distance()
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "elbow distance d_e: {:.6} m ({note})",
+            loaded.elbow_distance()
+        );
     }
     let _ = writeln!(s, "planar points (x, z) m:");
     for (name, p) in CLOSED_CHAIN_POINT_NAMES.iter().zip(pose.planar.points) {

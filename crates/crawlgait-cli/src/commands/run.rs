@@ -122,10 +122,12 @@ pub fn run(args: &RunCommand) -> Result<()> {
         dir.join("torque-table.csv").display()
     );
     print!("{text}");
-    let interval = loaded
-        .reachable_elbow_distance
-        .map(|(lo, hi)| format!(" (middle of the reachable {lo:.4} to {hi:.4} m)"))
-        .unwrap_or_default();
+    let note = loaded.elbow_distance_note();
+    let interval = if note.is_empty() {
+        " (given)".to_string()
+    } else {
+        format!(" ({note})")
+    };
     println!(
         "  elbow distance {:.4} m{interval}; gait written to {}",
         model.chain.elbow_distance,
