@@ -67,7 +67,7 @@ impl LoadedCrawlModel {
             return String::new();
         };
         let pose = c.lowest_pose.map(crawlgait_core::units::rad_to_deg);
-        let rule = match c.body_interval {
+        match c.body_interval {
             Some((a, b)) => format!(
                 "middle of [{a:.4}, {b:.4}] m, where every collision shape of every grid pose \
                  clears the floor"
@@ -85,8 +85,7 @@ impl LoadedCrawlModel {
                 -c.max_clearance.1 * 1e3,
                 c.max_clearance.0
             ),
-        };
-        rule
+        }
     }
 
     /// The elbow-distance choice as JSON (null when the distance was given).
