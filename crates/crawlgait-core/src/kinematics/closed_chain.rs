@@ -350,33 +350,21 @@ pub fn common_elbow_distance_interval(
     let all_solve = |d_e: f64| {
         chain_at(d_e).is_ok_and(|chain| poses.par_iter().all(|p| pose_solves(&chain, p)))
     };
-    let step = (high - low) / COMMON_SCAN_SAMPLES as f64;
-    let sample = |i: usize| {
-        if i == COMMON_SCAN_SAMPLES {
-            high
-        } else {
-            low + step * i as f64
-        }
-    };
+    let sample = scan_sample(low, high, COMMON_SCAN_SAMPLES);
     let flags: Vec<bool> = (0..=COMMON_SCAN_SAMPLES)
         .map(|i| all_solve(sample(i)))
         .collect();
     // The longest run of successes (first of equal length).
-    let (mut best, mut i) = (None::<(usize, usize)>, 0);
-    while i <= COMMON_SCAN_SAMPLES {
-        if !flags[i] {
-            i += 1;
-            continue;
-        }
-        let start = i;
-        while i < COMMON_SCAN_SAMPLES && flags[i + 1] {
-            i += 1;
-        }
-        if best.is_none_or(|(s, e)| i - start > e - s) {
-            best = Some((start, i));
-        }
-        i += 1;
-    }
+    let best =
+        success_runs(&flags)
+            .into_iter()
+            .fold(None::<(usize, usize)>, |best, (start, end)| {
+                if best.is_none_or(|(s, e)| end - start > e - s) {
+                    Some((start, end))
+                } else {
+                    best
+                }
+            });
     let (start, end) = best?;
     // The poses failing at `bad` (next to the run's end `good`) bind that end. Narrowed by
     // sub-scans towards `good` (the pose with the extreme end keeps failing closest to `good`),
@@ -499,28 +487,11 @@ pub(crate) fn elbow_distance_pieces(
         if high <= low {
             continue;
         }
-        let step = (high - low) / INTERVAL_SCAN_SAMPLES as f64;
-        let sample = |i: usize| {
-            if i == INTERVAL_SCAN_SAMPLES {
-                high
-            } else {
-                low + step * i as f64
-            }
-        };
+        let sample = scan_sample(low, high, INTERVAL_SCAN_SAMPLES);
         let flags: Vec<bool> = (0..=INTERVAL_SCAN_SAMPLES)
             .map(|i| succeeds(sample(i)))
             .collect();
-        let mut i = 0;
-        while i <= INTERVAL_SCAN_SAMPLES {
-            if !flags[i] {
-                i += 1;
-                continue;
-            }
-            let start = i;
-            while i < INTERVAL_SCAN_SAMPLES && flags[i + 1] {
-                i += 1;
-            }
-            let end = i;
+        for (start, end) in success_runs(&flags) {
             let piece_low = if start == 0 {
                 low
             } else {
@@ -532,10 +503,34 @@ pub(crate) fn elbow_distance_pieces(
                 bisect(&succeeds, sample(end), sample(end + 1))
             };
             pieces.push((piece_low, piece_high));
-            i += 1;
         }
     }
     pieces
+}
+
+/// Sample `i` of `n + 1` evenly spaced from `low` to `high` (the last exactly `high`).
+fn scan_sample(low: f64, high: f64, n: usize) -> impl Fn(usize) -> f64 {
+    let step = (high - low) / n as f64;
+    move |i| if i == n { high } else { low + step * i as f64 }
+}
+
+/// The runs of consecutive `true` in `flags`, as inclusive `(start, end)` indices, in order.
+fn success_runs(flags: &[bool]) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut i = 0;
+    while i < flags.len() {
+        if !flags[i] {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i + 1 < flags.len() && flags[i + 1] {
+            i += 1;
+        }
+        runs.push((start, i));
+        i += 1;
+    }
+    runs
 }
 
 /// Bisection between `good` (where `succeeds` holds) and `bad`; returns the last good value.
