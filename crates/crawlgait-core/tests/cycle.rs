@@ -372,4 +372,17 @@ fn only_arms_forward_fails_the_checks_and_only_on_stability() {
     assert!(margin > -0.07, "{margin}");
     // Lowest body point on the floor, not in it.
     assert!(cycle.lowest_point_m > -1e-6, "{}", cycle.lowest_point_m);
+    // The default timing aims at the seed's speed (1 ft per 7 s) and gets into its band of 1 ft
+    // per 6-8 s (38-51 mm/s) within the velocity limits (no joint speed above its limit, above).
+    println!(
+        "{:.1} mm per cycle in {:.2} s = {:.1} mm/s",
+        cycle.forward_distance_m * 1e3,
+        cycle.duration_s,
+        cycle.speed_m_s * 1e3
+    );
+    assert!(
+        (0.038..0.051).contains(&cycle.speed_m_s),
+        "{} m/s",
+        cycle.speed_m_s
+    );
 }

@@ -87,7 +87,9 @@ const HIP_FRAMES: [&str; 2] = ["l_hip_contact", "r_hip_contact"];
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CycleSettings {
-    /// Duration of the closed-chain stroke (s); default the parameterization's T.
+    /// Duration of the closed-chain stroke (s). Default: the parameterization's T, shortened
+    /// (to at least `min_segment_s`) when the target speed leaves less after the other segments'
+    /// `min_segment_s` each; with `cycle_duration_s` given, T.
     pub stroke_duration_s: Option<f64>,
     /// Duration of the whole cycle (s); default `forward distance / target_speed_m_s`.
     pub cycle_duration_s: Option<f64>,
@@ -772,15 +774,20 @@ pub fn build_cycle(
     }
     let mut ws = model.workspace();
     let plan = plan(model, &mut ws, parameterization, params, settings)?;
-    let stroke = settings
-        .stroke_duration_s
-        .unwrap_or(parameterization.duration_s());
     let cycle = settings
         .cycle_duration_s
         .unwrap_or(plan.step / settings.target_speed_m_s);
+    let others = (SEGMENTS - 1) as f64 * settings.min_segment_s;
+    let stroke = match (settings.stroke_duration_s, settings.cycle_duration_s) {
+        (Some(d), _) => d,
+        // Aiming at the target speed: what the other segments' minimum leaves, at most T.
+        (None, None) => (cycle - others)
+            .min(parameterization.duration_s())
+            .max(settings.min_segment_s),
+        (None, Some(_)) => parameterization.duration_s(),
+    };
     let rest = cycle - stroke;
-    if settings.cycle_duration_s.is_some() && rest < (SEGMENTS - 1) as f64 * settings.min_segment_s
-    {
+    if settings.cycle_duration_s.is_some() && rest < others {
         return Err(Error::invalid_parameter(
             "cycle_duration_s",
             cycle,
