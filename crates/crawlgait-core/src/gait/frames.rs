@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PhaseKind {
-    /// Lying on chest and knees, moving toes and elbows (open chain, seed 4.1-4.7).
+    /// Resting on the trunk, moving the forearms or the toes (open chain, seed 4.1-4.7; the
+    /// seed rests on chest and knees, see [`crate::gait::cycle`]).
     OpenChain,
     /// Toes and forearms on the floor, the body carried forward (closed chain, 4.8-4.20).
     ClosedChain,
@@ -16,7 +17,8 @@ pub enum PhaseKind {
 }
 
 /// A floor contact active in a frame: a frame of the model and how far below its origin the
-/// contact lies (the forearm radius for forearm axis frames, 0 for toes, chest and knees).
+/// contact lies (the forearm radius for forearm axis frames, the sphere's radius for a sphere's
+/// centre, 0 for toes and the trunk's edge).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ActiveContact {
     /// Frame index in the robot model.
@@ -36,7 +38,8 @@ pub struct MotionFrame {
     pub base: IsometryMatrix3<f64>,
     /// The phase.
     pub phase: PhaseKind,
-    /// The name of the segment (e.g. "stroke", "set_down", "reach", "raise").
+    /// The name of the segment (e.g. "arms_forward", "legs_forward", "raise", "stroke",
+    /// "set_down").
     pub segment: String,
     /// The contacts that carry the robot in this frame.
     pub contacts: Vec<ActiveContact>,
