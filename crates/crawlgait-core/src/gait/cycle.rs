@@ -3,7 +3,7 @@
 //! # Segments
 //!
 //! A cycle starts and ends in the set-down resting pose `B` (toes and forearms on the floor, the
-//! trunk resting on the lower front edge of the torso, see [`resting`]), toes at world x = 0:
+//! trunk resting on the lower front edge of the torso, see the private module `resting`), toes at world x = 0:
 //!
 //! 1. `legs_forward` (open chain, carried by the trunk edge and the forearms): the toes are
 //!    lifted by `lift_clearance_m` and carried forward by `D` along an arc (the tibia-foot chain
