@@ -19,7 +19,7 @@ use crate::kinematics::crawl_pose::{
 };
 use crate::kinematics::forward::frame_placement;
 use crate::model::Workspace;
-use crate::units::deg_to_rad;
+use crate::units::{deg_to_rad, rad_to_deg};
 use crate::{Error, Result};
 
 /// The scanned theta3 range (deg, min, max) and theta4 range; 2.5 deg steps.
@@ -297,8 +297,92 @@ pub(crate) fn resting_pose(
             .into(),
         message: format!(
             "none for alpha from {:.1} to {:.1} deg",
-            crate::units::rad_to_deg(alpha),
-            crate::units::rad_to_deg(alpha + step * count as f64)
+            rad_to_deg(alpha),
+            rad_to_deg(alpha + step * count as f64)
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::crawl_pose::collision_height_range;
+
+    fn edge_and_hip_supports(model: &CrawlModel) -> Vec<Vec<(usize, f64)>> {
+        let robot = &model.robot;
+        let edge = ["chest_bottom_left", "chest_bottom_right"]
+            .iter()
+            .map(|n| (robot.frame_id(n).unwrap(), 0.0))
+            .collect();
+        let hips = ["l_hip_contact", "r_hip_contact"]
+            .iter()
+            .map(|n| (robot.frame_id(n).unwrap(), 0.04))
+            .collect();
+        vec![edge, hips]
+    }
+
+    /// A resting pose found on the embedded Nao: the trunk's lowest point and its support on the
+    /// floor, every joint within its limits, nothing else in the floor, the toes and forearms on
+    /// the floor (the closed chain).
+    #[test]
+    fn nao_resting_poses_rest_on_the_floor_within_the_limits() {
+        let (model, _) = CrawlModel::nao().unwrap();
+        let mut ws = model.workspace();
+        let supports = edge_and_hip_supports(&model);
+        for (alpha_deg, span_deg, choice) in [
+            (-45.0, -10.0, RestingChoice::Rearmost),
+            (-88.0, 30.0, RestingChoice::Foremost),
+        ] {
+            let pose = resting_pose(
+                &model,
+                &mut ws,
+                &supports,
+                &[0, 1],
+                deg_to_rad(alpha_deg),
+                deg_to_rad(span_deg),
+                choice,
+            )
+            .unwrap();
+            let mut q = vec![0.0; model.robot.nq()];
+            closed_chain_configuration(&model, &mut ws, pose.parameters, 0.0, &mut q).unwrap();
+            let (low, _) = collision_height_range(&model.robot, &ws);
+            assert!(low.abs() < 1e-9, "lowest point {low} m");
+            for &(frame, radius) in &supports[pose.support] {
+                let z = frame_placement(&model.robot, &ws, frame)
+                    .translation
+                    .vector
+                    .z
+                    - radius;
+                assert!(z.abs() < EDGE_CONTACT_TOLERANCE_M, "support point at {z} m");
+            }
+            for j in 0..q.len() {
+                assert!(limit_excess(&model.robot, j, q[j]) <= LIMIT_TOLERANCE);
+            }
+            assert!(pose.clearance_m > 0.0 && pose.score >= MIN_SCORE);
+            println!(
+                "{choice:?}: alpha {:.1} deg, support {}, trunk contact x {:.4} m",
+                rad_to_deg(pose.parameters[2]),
+                pose.support,
+                pose.contact_x_m
+            );
+        }
+    }
+
+    /// With no support set allowed that touches, there is no resting pose: a typed error.
+    #[test]
+    fn no_resting_pose_is_an_error() {
+        let (model, _) = CrawlModel::nao().unwrap();
+        let mut ws = model.workspace();
+        let supports = edge_and_hip_supports(&model);
+        let result = resting_pose(
+            &model,
+            &mut ws,
+            &supports,
+            &[],
+            deg_to_rad(-60.0),
+            deg_to_rad(2.0),
+            RestingChoice::Foremost,
+        );
+        assert!(matches!(result, Err(Error::Solver { .. })), "{result:?}");
+    }
 }
