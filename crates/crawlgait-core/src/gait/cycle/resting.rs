@@ -355,8 +355,8 @@ mod tests {
                     - radius;
                 assert!(z.abs() < EDGE_CONTACT_TOLERANCE_M, "support point at {z} m");
             }
-            for j in 0..q.len() {
-                assert!(limit_excess(&model.robot, j, q[j]) <= LIMIT_TOLERANCE);
+            for (j, &value) in q.iter().enumerate() {
+                assert!(limit_excess(&model.robot, j, value) <= LIMIT_TOLERANCE);
             }
             assert!(pose.clearance_m > 0.0 && pose.score >= MIN_SCORE);
             println!(
