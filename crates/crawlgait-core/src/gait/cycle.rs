@@ -534,7 +534,6 @@ fn plan(
     let toward_compression = (compression[2] - extension[2]).signum();
     let rest_a = resting_pose(
         model,
-        ws,
         &supports,
         &[0],
         extension[2],
@@ -544,7 +543,6 @@ fn plan(
     .parameters;
     let rest_b = resting_pose(
         model,
-        ws,
         &supports,
         &[0, 1],
         compression[2],

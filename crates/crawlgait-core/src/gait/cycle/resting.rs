@@ -18,6 +18,8 @@ use crate::kinematics::crawl_pose::{
     LIMIT_TOLERANCE, closed_chain_configuration, collision_height_range_of, limit_excess,
 };
 use crate::kinematics::forward::frame_placement;
+use rayon::prelude::*;
+
 use crate::model::Workspace;
 use crate::units::{deg_to_rad, rad_to_deg};
 use crate::{Error, Result};
@@ -66,7 +68,7 @@ struct Heights {
 
 struct Evaluator<'a> {
     model: &'a CrawlModel,
-    ws: &'a mut Workspace,
+    ws: Workspace,
     q: Vec<f64>,
     trunk_bodies: Vec<usize>,
     contact_bodies: Vec<usize>,
@@ -78,11 +80,11 @@ struct Evaluator<'a> {
 
 impl Evaluator<'_> {
     fn heights(&mut self, parameters: [f64; 3]) -> Option<Heights> {
-        closed_chain_configuration(self.model, self.ws, parameters, 0.0, &mut self.q).ok()?;
+        closed_chain_configuration(self.model, &mut self.ws, parameters, 0.0, &mut self.q).ok()?;
         let robot = &self.model.robot;
         let (trunk, _) =
-            collision_height_range_of(robot, self.ws, |b| self.trunk_bodies.contains(&b));
-        let (others, _) = collision_height_range_of(robot, self.ws, |b| {
+            collision_height_range_of(robot, &self.ws, |b| self.trunk_bodies.contains(&b));
+        let (others, _) = collision_height_range_of(robot, &self.ws, |b| {
             !self.trunk_bodies.contains(&b) && !self.contact_bodies.contains(&b)
         });
         let supports = self
@@ -92,7 +94,7 @@ impl Evaluator<'_> {
                 let mut high = f64::NEG_INFINITY;
                 let mut x = 0.0;
                 for &(f, radius) in set {
-                    let p = frame_placement(robot, self.ws, f).translation.vector;
+                    let p = frame_placement(robot, &self.ws, f).translation.vector;
                     high = high.max(p.z - radius);
                     x += p.x / set.len() as f64;
                 }
@@ -244,46 +246,42 @@ pub(crate) enum RestingChoice {
 /// foremost. Errors when there is none: the message says where it looked.
 pub(crate) fn resting_pose(
     model: &CrawlModel,
-    ws: &mut Workspace,
     supports: &[Vec<(usize, f64)>],
     allowed_supports: &[usize],
     alpha: f64,
     span: f64,
     choice: RestingChoice,
 ) -> Result<RestingPose> {
-    let mut eval = Evaluator {
-        model,
-        ws,
-        q: vec![0.0; model.robot.nq()],
-        trunk_bodies: trunk_bodies(model),
-        contact_bodies: contact_bodies(model),
-        supports: supports.to_vec(),
-        moving: model.moving_joints(),
-    };
+    let trunk_bodies = trunk_bodies(model);
+    let contact_bodies = contact_bodies(model);
+    let moving = model.moving_joints();
     let step = deg_to_rad(1.0) * span.signum();
     let count = (span.abs() / step.abs()).floor() as usize;
-    let mut poses = Vec::new();
-    for k in 0..=count {
-        resting_poses_at(&mut eval, alpha + step * k as f64, &mut poses);
-    }
+    // One evaluator per thread; the alphas' poses collected in alpha order (deterministic).
+    let poses: Vec<RestingPose> = (0..=count)
+        .into_par_iter()
+        .map_init(
+            || Evaluator {
+                model,
+                ws: model.workspace(),
+                q: vec![0.0; model.robot.nq()],
+                trunk_bodies: trunk_bodies.clone(),
+                contact_bodies: contact_bodies.clone(),
+                supports: supports.to_vec(),
+                moving: moving.clone(),
+            },
+            |eval, k| {
+                let mut out = Vec::new();
+                resting_poses_at(eval, alpha + step * k as f64, &mut out);
+                out
+            },
+        )
+        .flatten()
+        .collect();
     let key = |p: &RestingPose| match choice {
         RestingChoice::Rearmost => -p.contact_x_m,
         RestingChoice::Foremost => p.contact_x_m,
     };
-    if std::env::var("CRAWLGAIT_DEBUG_RESTING").is_ok() {
-        for p in &poses {
-            eprintln!(
-                "{choice:?} alpha {:.1} t3 {:.1} t4 {:.1} x {:.4} score {:.3} clearance {:.4} support {}",
-                p.parameters[2].to_degrees(),
-                p.parameters[0].to_degrees(),
-                p.parameters[1].to_degrees(),
-                p.contact_x_m,
-                p.score,
-                p.clearance_m,
-                p.support
-            );
-        }
-    }
     let best = poses
         .iter()
         .filter(|p| p.score >= MIN_SCORE && allowed_supports.contains(&p.support))
@@ -335,7 +333,6 @@ mod tests {
         ] {
             let pose = resting_pose(
                 &model,
-                &mut ws,
                 &supports,
                 &[0, 1],
                 deg_to_rad(alpha_deg),
@@ -372,11 +369,9 @@ mod tests {
     #[test]
     fn no_resting_pose_is_an_error() {
         let (model, _) = CrawlModel::nao().unwrap();
-        let mut ws = model.workspace();
         let supports = edge_and_hip_supports(&model);
         let result = resting_pose(
             &model,
-            &mut ws,
             &supports,
             &[],
             deg_to_rad(-60.0),
