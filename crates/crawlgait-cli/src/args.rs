@@ -198,12 +198,9 @@ pub struct RunCommand {
     /// How high toes and forearms are lifted when they move (m, default 0.02).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub lift_clearance: Option<f64>,
-    /// The shortest reach, raise or set-down segment (s, default 0.3).
+    /// The shortest segment besides the stroke (s, default 0.3).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub min_segment: Option<f64>,
-    /// Forward distance per cycle (m; default the hips' advance over the stroke).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub step_length: Option<f64>,
     /// Whether to slow a segment whose joints would exceed their velocity limits (default true).
     #[arg(long, value_name = "true|false")]
     pub respect_velocity_limits: Option<bool>,

@@ -257,21 +257,19 @@ fn toes_and_forearms_stay_above_the_floor_and_clear_it_mid_swing() {
     }
 }
 
+/// A stroke within the joint limits (the best feasible constant gait of `crawlgait run`) gives a
+/// cycle within them: the transitions, the resting poses and the swings add no excess.
 #[test]
-fn joints_stay_within_limits_where_the_stroke_does() {
-    let cycle = cycle();
-    let stroke_violations: Vec<_> = cycle
-        .limit_violations
-        .iter()
-        .filter(|v| v.0 == "stroke")
-        .collect();
-    if stroke_violations.is_empty() {
-        assert!(
-            cycle.limit_violations.is_empty(),
-            "{:?}",
-            cycle.limit_violations
-        );
-    }
+fn a_stroke_within_the_limits_gives_a_cycle_within_them() {
+    let model = nao();
+    let (p, _) = nominal();
+    let params = p.nominal_parameters(deg_to_rad(-2.5), deg_to_rad(-30.0));
+    let cycle = build_cycle(&model, &p, &params, &CycleSettings::default()).unwrap();
+    assert!(
+        cycle.limit_violations.is_empty(),
+        "{:?}",
+        cycle.limit_violations
+    );
 }
 
 #[test]
@@ -323,23 +321,72 @@ fn repeat_and_trajectory_chain_the_cycles() {
 fn bad_settings_are_refused() {
     let (p, params) = nominal();
     let model = nao();
-    for settings in [
-        CycleSettings {
-            rate_hz: 0.0,
-            ..CycleSettings::default()
-        },
-        CycleSettings {
-            lift_clearance_m: f64::NAN,
-            ..CycleSettings::default()
-        },
-        CycleSettings {
-            cycle_duration_s: Some(1.1),
-            ..CycleSettings::default()
-        },
+    for (settings, field) in [
+        (
+            CycleSettings {
+                rate_hz: 0.0,
+                ..CycleSettings::default()
+            },
+            "rate_hz",
+        ),
+        (
+            CycleSettings {
+                lift_clearance_m: f64::NAN,
+                ..CycleSettings::default()
+            },
+            "lift_clearance_m",
+        ),
+        (
+            CycleSettings {
+                cycle_duration_s: Some(1.1),
+                ..CycleSettings::default()
+            },
+            "cycle_duration_s",
+        ),
+        (
+            CycleSettings {
+                rate_hz: 1e9,
+                ..CycleSettings::default()
+            },
+            "rate_hz",
+        ),
     ] {
-        assert!(build_cycle(&model, &p, &params, &settings).is_err());
+        let message = build_cycle(&model, &p, &params, &settings)
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains(field), "{field}: {message}");
     }
-    assert!(build_cycle(&model, &p, &params[..5], &CycleSettings::default()).is_err());
+    assert!(matches!(
+        build_cycle(&model, &p, &params[..5], &CycleSettings::default()),
+        Err(crawlgait_core::Error::Dimension { .. })
+    ));
+}
+
+/// A robot whose profile names no trunk-edge frames cannot rest its trunk: a clear error at
+/// once, naming the profile key.
+#[test]
+fn a_profile_without_trunk_supports_is_refused_with_the_key() {
+    use crawlgait_core::kinematics::crawl_model::ElbowDistance;
+    use crawlgait_core::kinematics::profile::RobotProfile;
+    let data = |name: &str| {
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(name)
+    };
+    let robot = crawlgait_core::model::urdf::from_urdf_file(&data("test_humanoid.urdf")).unwrap();
+    let text = std::fs::read_to_string(data("test_humanoid.toml")).unwrap();
+    let profile = RobotProfile::from_toml_str(&text, "test_humanoid.toml").unwrap();
+    let (model, _) = CrawlModel::new(
+        std::sync::Arc::new(robot),
+        profile,
+        ElbowDistance::Given(0.4),
+    )
+    .unwrap();
+    let (p, params) = nominal();
+    let message = build_cycle(&model, &p, &params, &CycleSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("contacts.trunk_edge"), "{message}");
 }
 
 /// The one known failure of the cycle (see the `gait::cycle` module documentation): while the

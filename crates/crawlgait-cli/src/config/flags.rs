@@ -36,7 +36,6 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("rate", "cycle.rate_hz"),
     ("lift-clearance", "cycle.lift_clearance_m"),
     ("min-segment", "cycle.min_segment_s"),
-    ("step-length", "cycle.step_length_m"),
     ("respect-velocity-limits", "cycle.respect_velocity_limits"),
     ("formats", "export.formats"),
     ("cycles", "export.cycles"),
@@ -177,7 +176,6 @@ impl RunConfig {
             c.lift_clearance_m
         );
         take!(f.min_segment, "cycle.min_segment_s", c.min_segment_s);
-        take!(f.step_length, "cycle.step_length_m", some c.step_length_m);
         take!(
             f.respect_velocity_limits,
             "cycle.respect_velocity_limits",

@@ -74,7 +74,7 @@ fn every_run_flag_has_a_key_and_every_key_a_flag() {
     let listed: BTreeSet<String> = FLAG_KEYS.iter().map(|(_, k)| k.to_string()).collect();
     assert_eq!(listed.len(), FLAG_KEYS.len(), "a key listed twice");
     let keys = config_keys();
-    assert!(keys.len() >= 29, "{keys:?}");
+    assert!(keys.len() >= 28, "{keys:?}");
     assert_eq!(keys, listed, "the config keys and config::FLAG_KEYS differ");
 }
 
@@ -212,7 +212,6 @@ fn written_settings_read_back_equal_with_every_option_set() {
     config.robot.elbow_distance_m = Some(0.1 + 0.2 + 0.099_815_959_034_919_9);
     config.cycle.stroke_duration_s = Some(1.0 / 3.0);
     config.cycle.cycle_duration_s = Some(2.345_678_901_234_567);
-    config.cycle.step_length_m = Some(std::f64::consts::PI / 30.0);
     config
         .statics
         .joint_weights

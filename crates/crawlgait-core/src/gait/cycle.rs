@@ -3,25 +3,28 @@
 //! # Segments
 //!
 //! A cycle starts and ends in the set-down resting pose `B` (toes and forearms on the floor, the
-//! trunk resting on the lower front edge of the torso, see the private module `resting`), toes at world x = 0:
+//! trunk resting on it: on the hip spheres or the torso's lower front edge, see the private
+//! module `resting`), toes at world x = 0:
 //!
-//! 1. `legs_forward` (open chain, carried by the trunk edge and the forearms): the toes are
-//!    lifted by `lift_clearance_m` and carried forward by `D` along an arc (the tibia-foot chain
-//!    about the knee, seed 4.1-4.7, the thigh turning to the hip angle of the raise pose).
-//! 2. `arms_forward` (open chain, carried by the trunk edge and the toes): the forearms are lifted
-//!    and carried forward to the floor points of the raise pose `A` while the trunk turns about
-//!    its resting edge (which stays where it is) from `B`'s tilt to `A`'s.
+//! 1. `arms_forward` (open chain, carried by the trunk and the toes): the forearms are lifted
+//!    and carried forward to the floor points of the raise pose `A` while the trunk turns from
+//!    `B`'s tilt to `A`'s without slipping: rolling on the hip spheres (when `B` rests on them)
+//!    until the torso's edge touches, then turning about that edge.
+//! 2. `legs_forward` (open chain, carried by the trunk's edge and the forearms): the toes are
+//!    lifted (a joint-space swing of ankle, knee and hip with a knee or hip bend, the toes at
+//!    least half of `lift_clearance_m` up at mid-swing) and carried forward by `D`.
 //! 3. `raise` (transition, toes and forearms fixed): a closed-chain motion
 //!    ([`closed_chain_configuration`]) from `A` to the extension pose.
 //! 4. `stroke` (closed chain, toes and forearms fixed): the optimized splines
 //!    `[theta3(t), theta4(t), alpha(t)]` from extension (`alpha_start`) to compression
 //!    (`alpha_end`), carrying the body forward.
 //! 5. `set_down` (transition, toes and forearms fixed): closed chain from compression to `B`,
-//!    the trunk lowered onto its edge.
+//!    the trunk lowered onto the floor.
 //!
-//! `D` = [`Cycle::forward_distance_m`] is how far the trunk's resting edge lies further forward
-//! in `B` than in `A` (both with the toes at the same place); the last frame is the first moved
-//! by `D` in x, with equal joints (to rounding), so cycles chain.
+//! `D` = [`Cycle::forward_distance_m`] is how far ahead of `A`'s torso edge (toes at the same
+//! place) the edge lands at the end of the turn in `arms_forward`; the last frame is the first
+//! moved by `D` in x, with equal joints (to rounding), so cycles chain. Raise and set down bend
+//! their straight path in (theta3, theta4) where it would leave a joint limit.
 //!
 //! Why the trunk turns while the forearms are in the air: with a forearm flat on the floor, the
 //! elbow lies on the circle of radius `l5` about the shoulder at the forearm's height, so a body
@@ -76,13 +79,6 @@ pub const SEGMENT_NAMES: [&str; SEGMENTS] = [
 /// Shares of the cycle time besides the stroke, per segment (the stroke's entry unused).
 const SHARES: [f64; SEGMENTS] = [0.25, 0.2, 0.3, 0.0, 0.25];
 
-/// The frames on the trunk whose points rest on the floor, by name (the embedded Nao's two lower
-/// front corners of the torso box); the robot's chest frame when it has neither.
-const TRUNK_EDGE_FRAMES: [&str; 2] = ["chest_bottom_left", "chest_bottom_right"];
-
-/// The frames at the centres of the hip spheres, which carry a trunk tilted further head up.
-const HIP_FRAMES: [&str; 2] = ["l_hip_contact", "r_hip_contact"];
-
 /// Settings of [`build_cycle`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -98,13 +94,11 @@ pub struct CycleSettings {
     pub target_speed_m_s: f64,
     /// Sampling rate (Hz): default 50, NAOqi's motion loop.
     pub rate_hz: f64,
-    /// How high toes and forearms are lifted off the floor when they move (m): default 0.02.
+    /// How high the forearms are lifted off the floor when they move (m; the toes at least half
+    /// of it): default 0.02.
     pub lift_clearance_m: f64,
-    /// The shortest reach, raise or set-down segment (s): default 0.3.
+    /// The shortest segment besides the stroke (s): default 0.3.
     pub min_segment_s: f64,
-    /// The forward distance per cycle (m); default the hips' advance over the stroke, so that the
-    /// body is lowered straight down in `set_down`.
-    pub step_length_m: Option<f64>,
     /// Whether to slow a segment whose joints would exceed their velocity limits (default true).
     pub respect_velocity_limits: bool,
 }
@@ -118,7 +112,6 @@ impl Default for CycleSettings {
             rate_hz: 50.0,
             lift_clearance_m: 0.02,
             min_segment_s: 0.3,
-            step_length_m: None,
             respect_velocity_limits: true,
         }
     }
@@ -134,16 +127,13 @@ fn positive(name: &str, value: f64) -> Result<()> {
 }
 
 impl CycleSettings {
-    /// Checks every value: durations, speed, rate, clearance and step positive and finite.
+    /// Checks every value: durations, speed, rate and clearance positive and finite.
     pub fn validate(&self) -> Result<()> {
         if let Some(d) = self.stroke_duration_s {
             positive("stroke_duration_s", d)?;
         }
         if let Some(d) = self.cycle_duration_s {
             positive("cycle_duration_s", d)?;
-        }
-        if let Some(d) = self.step_length_m {
-            positive("step_length_m", d)?;
         }
         positive("target_speed_m_s", self.target_speed_m_s)?;
         positive("rate_hz", self.rate_hz)?;
@@ -156,7 +146,7 @@ impl CycleSettings {
 /// One segment of the cycle: its name, kind and time span.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentSpan {
-    /// "reach", "raise", "stroke" or "set_down".
+    /// One of [`SEGMENT_NAMES`].
     pub name: String,
     /// Its phase.
     pub phase: PhaseKind,
@@ -212,7 +202,7 @@ struct Plan {
     compression: [f64; 3],
     /// `B` with the toes at 0: the first frame.
     start: BodyState,
-    /// `A` with the toes at `D`: the end of `arms_forward`.
+    /// `A` with the toes at `D`: the end of `legs_forward`.
     raised: BodyState,
     /// How the trunk turns from `B`'s tilt to `A`'s while the arms move forward.
     rock: Rock,
@@ -242,7 +232,7 @@ impl Contacts {
     }
 }
 
-fn contacts(model: &CrawlModel) -> Contacts {
+fn contacts(model: &CrawlModel) -> Result<Contacts> {
     let point = |frame: usize, radius_m: f64| ActiveContact { frame, radius_m };
     let f = &model.frames;
     let toes = f.toes.iter().flatten().map(|&id| point(id, 0.0)).collect();
@@ -252,27 +242,35 @@ fn contacts(model: &CrawlModel) -> Contacts {
         .flatten()
         .map(|&id| point(id, model.geometry.elbow_height))
         .collect();
-    let edge: Vec<ActiveContact> = TRUNK_EDGE_FRAMES
-        .iter()
-        .filter_map(|name| model.robot.frame_id(name).ok())
-        .map(|id| point(id, 0.0))
-        .collect();
-    let trunk_edge = if edge.is_empty() {
-        vec![point(f.chest, 0.0)]
-    } else {
-        edge
-    };
-    let hips = HIP_FRAMES
-        .iter()
-        .filter_map(|name| model.robot.frame_id(name).ok())
-        .filter_map(|id| sphere_radius_at(&model.robot, id).map(|r| point(id, r)))
-        .collect();
-    Contacts {
+    let trunk_edge = f.trunk_edge.iter().map(|&id| point(id, 0.0)).collect();
+    let mut hips = Vec::new();
+    for &id in &f.trunk_spheres {
+        let radius = sphere_radius_at(&model.robot, id).ok_or_else(|| {
+            Error::invalid_parameter(
+                "contacts.trunk_spheres",
+                &model.robot.frame(id).name,
+                "names a frame that is not the centre of a sphere collision shape",
+            )
+        })?;
+        hips.push(point(id, radius));
+    }
+    if f.trunk_edge.is_empty() {
+        return Err(Error::invalid_parameter(
+            "contacts.trunk_edge",
+            "[]",
+            format!(
+                "the crawl cycle rests the prone trunk on frames on its lower front edge; the \
+                 profile of {} names none (the Nao's: the torso box's two lower front corners)",
+                model.robot.name()
+            ),
+        ));
+    }
+    Ok(Contacts {
         toes,
         forearms,
         trunk_edge,
         hips,
-    }
+    })
 }
 
 /// The radius of the sphere collision shape centred on frame `id`, if there is one.
@@ -437,14 +435,18 @@ fn turn_about(p: [f64; 2], center: [f64; 2], angle: f64) -> [f64; 2] {
 }
 
 impl Rock {
+    /// The turn from `B` (`rest_b`, resting on the hip spheres when `on_spheres`, else on the
+    /// edge; `start` its body state) to the tilt `trunk_a`. Errors when, rolling on the spheres,
+    /// the edge would not reach the floor before that tilt.
     fn new(
         model: &CrawlModel,
         ws: &mut Workspace,
         contacts: &Contacts,
-        start: &BodyState,
+        (rest_b, start, on_spheres): ([f64; 3], &BodyState, bool),
         trunk_a: f64,
-    ) -> Self {
-        // `ws` holds B's configuration (toes at 0).
+    ) -> Result<Self> {
+        let mut q = vec![0.0; model.robot.nq()];
+        closed_chain_configuration(model, ws, rest_b, 0.0, &mut q)?;
         let edge = support_point(model, ws, &contacts.trunk_edge);
         let on_edge = Self {
             trunk_at_edge: start.trunk,
@@ -453,8 +455,8 @@ impl Rock {
             hip_at_edge: start.hip,
             pivot: edge,
         };
-        if contacts.hips.is_empty() || edge[1] < 1e-6 {
-            return on_edge;
+        if !on_spheres {
+            return Ok(on_edge);
         }
         let center = support_point(model, ws, &contacts.hips);
         let radius = contacts.hips[0].radius_m;
@@ -467,7 +469,15 @@ impl Rock {
         // Bisection on the trunk angle for the edge's height 0 (above at B, below at A's tilt).
         let (mut hi, mut lo) = (start.trunk, trunk_a);
         if rolled(lo, edge)[1] > 0.0 {
-            return on_edge;
+            return Err(Error::Solver {
+                what: "the crawl cycle's arms_forward turn".into(),
+                message: format!(
+                    "rolling on the hip spheres from the set-down tilt {:.2} deg to the raise \
+                     tilt {:.2} deg, the trunk's edge does not reach the floor",
+                    crate::units::rad_to_deg(start.trunk),
+                    crate::units::rad_to_deg(trunk_a)
+                ),
+            });
         }
         for _ in 0..100 {
             let mid = 0.5 * (hi + lo);
@@ -478,13 +488,13 @@ impl Rock {
             }
         }
         let trunk_at_edge = 0.5 * (hi + lo);
-        Self {
+        Ok(Self {
             trunk_at_edge,
             sphere_center: center,
             sphere_radius: radius,
             hip_at_edge: rolled(trunk_at_edge, start.hip),
             pivot: rolled(trunk_at_edge, edge),
-        }
+        })
     }
 
     /// The hip point for the trunk angle `trunk` between `B`'s and `A`'s, and whether the
@@ -521,7 +531,7 @@ fn plan(
     let duration = parameterization.duration_s();
     let (extension, _) = parameterization.evaluate(params, 0.0)?;
     let (compression, _) = parameterization.evaluate(params, duration)?;
-    let contacts = contacts(model);
+    let contacts = contacts(model)?;
     // A near the extension's alpha (searched toward compression) resting on the trunk's edge,
     // B near the compression's (searched toward extension) on the edge or the hips.
     let as_points = |set: &[ActiveContact]| -> Vec<(usize, f64)> {
@@ -548,8 +558,8 @@ fn plan(
         compression[2],
         -toward_compression * SET_DOWN_ALPHA_SPAN_RAD,
         RestingChoice::Foremost,
-    )?
-    .parameters;
+    )?;
+    let (rest_b, rest_b_support) = (rest_b.parameters, rest_b.support);
     let (planar_a, _) = closed_chain_configuration(model, ws, rest_a, 0.0, &mut q)?;
     let edge_a = support_point(model, ws, &contacts.trunk_edge);
     let state_a = BodyState::from_closed_chain(model, &planar_a, rest_a[2], 0.0, &q);
@@ -564,7 +574,13 @@ fn plan(
                 .into(),
         });
     }
-    let rock = Rock::new(model, ws, &contacts, &start, state_a.trunk);
+    let rock = Rock::new(
+        model,
+        ws,
+        &contacts,
+        (rest_b, &start, rest_b_support == 1),
+        state_a.trunk,
+    )?;
     let step = rock.pivot[0] - edge_a[0];
     if step <= 0.0 {
         return Err(Error::Solver {
@@ -580,7 +596,11 @@ fn plan(
     swing_start.thigh = raised.trunk + (start.thigh - start.trunk);
     swing_start.toe = [0.0, 0.0];
     let from = swing_start.leg_angles(model, branch)?;
-    let to = raised.leg_angles(model, branch)?;
+    // The end angles taken within half a turn of the start's, so the swing never wraps.
+    let to_raw = raised.leg_angles(model, branch)?;
+    let to: [f64; 3] = std::array::from_fn(|i| {
+        from[i] + crate::kinematics::crawl_model::wrap_angle(to_raw[i] - from[i])
+    });
     let lift = leg_lift(
         model,
         ws,
@@ -649,7 +669,10 @@ impl Plan {
                 let [z_b, z_a] = self.elbow_heights;
                 let elbow_z = z_b + (z_a - z_b) * s + lift;
                 let l5 = model.geometry.lengths[4];
-                state.alpha = ((elbow_z - shoulder[1]) / l5).clamp(-1.0, 1.0).asin();
+                state.alpha = humerus_angle(
+                    (elbow_z - shoulder[1]) / l5,
+                    self.start.alpha + (self.raised.alpha - self.start.alpha) * s,
+                )?;
                 let base = state.configuration(model, ws, self.branch, q)?;
                 let trunk_support = if on_hips { &c.hips } else { &c.trunk_edge };
                 let edge = [trunk_support.clone(), c.toes.clone()].concat();
@@ -684,12 +707,50 @@ impl Plan {
 }
 
 /// Frames per segment for `durations` at `rate` (at least 2 each).
-fn frame_counts(durations: &[f64; SEGMENTS], rate: f64) -> [usize; SEGMENTS] {
+/// The most frames a cycle may have (10 minutes at 50 Hz, or a second at 30 kHz).
+const MAX_FRAMES: f64 = 30_000.0;
+
+/// Frames per segment for `durations` at `rate` (at least 2 each). Errors beyond
+/// [`MAX_FRAMES`] in all.
+fn frame_counts(durations: &[f64; SEGMENTS], rate: f64) -> Result<[usize; SEGMENTS]> {
+    let total: f64 = durations.iter().map(|d| d * rate).sum();
+    if total.is_nan() || total > MAX_FRAMES {
+        return Err(Error::invalid_parameter(
+            "rate_hz",
+            rate,
+            format!(
+                "{:.0} s at this rate would be {total:.0} frames, more than {MAX_FRAMES} \
+                 (check cycle_duration_s, stroke_duration_s and rate_hz)",
+                durations.iter().sum::<f64>()
+            ),
+        ));
+    }
     let mut n = [0; SEGMENTS];
     for (k, d) in durations.iter().enumerate() {
         n[k] = ((d * rate - 1e-9).ceil() as usize).max(2);
     }
-    n
+    Ok(n)
+}
+
+/// The absolute humerus angle whose sine is `sine`, on the side (cosine sign) of `near`.
+/// Errors when |sine| > 1: the elbow cannot be that far above or below the shoulder.
+fn humerus_angle(sine: f64, near: f64) -> Result<f64> {
+    if sine.is_nan() || sine.abs() > 1.0 + 1e-9 {
+        return Err(Error::Solver {
+            what: "the crawl cycle's arms_forward".into(),
+            message: format!(
+                "the elbow would have to be {sine} humerus lengths above the shoulder"
+            ),
+        });
+    }
+    let principal = sine.clamp(-1.0, 1.0).asin();
+    Ok(if near.cos() >= 0.0 {
+        principal
+    } else {
+        // The other solution, on the same turn as `near`.
+        let other = std::f64::consts::PI - principal;
+        other - std::f64::consts::TAU * ((other - near) / std::f64::consts::TAU).round()
+    })
 }
 
 fn sample(
@@ -708,7 +769,16 @@ fn sample(
         let last = k == SEGMENTS - 1;
         for i in 0..(n + usize::from(last)) {
             let u = i as f64 / n as f64;
-            let (base, phase, contacts) = plan.pose(model, ws, settings, k, u, &mut q)?;
+            let (base, phase, contacts) =
+                plan.pose(model, ws, settings, k, u, &mut q)
+                    .map_err(|e| Error::Solver {
+                        what: format!(
+                            "the crawl cycle's {} segment at {:.0} % of it",
+                            SEGMENT_NAMES[k],
+                            100.0 * u
+                        ),
+                        message: e.to_string(),
+                    })?;
             frames.push(MotionFrame {
                 time_s: index as f64 * dt,
                 q: q.clone(),
@@ -751,7 +821,7 @@ fn peak_velocity_fractions(
 /// the module documentation for the segments and the timing).
 ///
 /// Errors: invalid settings or parameters, and any pose of the cycle the kinematics cannot
-/// reach (closed chain not closing, toe out of the leg's reach, no lying pose).
+/// reach (closed chain not closing, toe out of the leg's reach, no resting pose).
 pub fn build_cycle(
     model: &CrawlModel,
     parameterization: &GaitParameterization,
@@ -770,12 +840,30 @@ pub fn build_cycle(
     for &p in params {
         crate::error::ensure_finite("gait parameter", p)?;
     }
+    let others = (SEGMENTS - 1) as f64 * settings.min_segment_s;
+    if let Some(cycle) = settings.cycle_duration_s {
+        // Checked before the (slower) plan: it does not need it.
+        let stroke = settings
+            .stroke_duration_s
+            .unwrap_or(parameterization.duration_s());
+        let rest = cycle - stroke;
+        if rest < others {
+            return Err(Error::invalid_parameter(
+                "cycle_duration_s",
+                cycle,
+                format!(
+                    "leaves {rest:.3} s besides the {stroke:.3} s stroke; the four other \
+                     segments need at least {} s each (min_segment_s)",
+                    settings.min_segment_s
+                ),
+            ));
+        }
+    }
     let mut ws = model.workspace();
     let plan = plan(model, &mut ws, parameterization, params, settings)?;
     let cycle = settings
         .cycle_duration_s
         .unwrap_or(plan.step / settings.target_speed_m_s);
-    let others = (SEGMENTS - 1) as f64 * settings.min_segment_s;
     let stroke = match (settings.stroke_duration_s, settings.cycle_duration_s) {
         (Some(d), _) => d,
         // Aiming at the target speed: what the other segments' minimum leaves, at most T.
@@ -785,27 +873,17 @@ pub fn build_cycle(
         (None, Some(_)) => parameterization.duration_s(),
     };
     let rest = cycle - stroke;
-    if settings.cycle_duration_s.is_some() && rest < others {
-        return Err(Error::invalid_parameter(
-            "cycle_duration_s",
-            cycle,
-            format!(
-                "leaves {rest:.3} s besides the {stroke:.3} s stroke; the four other segments \
-                 need at least {} s each (min_segment_s)",
-                settings.min_segment_s
-            ),
-        ));
-    }
     let share = |w: f64| (w * rest).max(settings.min_segment_s);
     let mut durations: [f64; SEGMENTS] = std::array::from_fn(|k| share(SHARES[k]));
     durations[3] = stroke;
     let mut slowdown = [1.0; SEGMENTS];
-    let mut counts = frame_counts(&durations, settings.rate_hz);
+    let mut counts = frame_counts(&durations, settings.rate_hz)?;
     let mut frames = sample(model, &mut ws, &plan, settings, counts)?;
     let mut peaks = peak_velocity_fractions(&model.robot, &frames, counts);
     if settings.respect_velocity_limits {
         for _ in 0..4 {
             let mut changed = false;
+            let before = peaks;
             for k in 0..SEGMENTS {
                 if peaks[k] > 1.0 {
                     // Rest-to-rest: speeds scale with 1 / duration. Margin for the sampling.
@@ -818,9 +896,13 @@ pub fn build_cycle(
             if !changed {
                 break;
             }
-            counts = frame_counts(&durations, settings.rate_hz);
+            counts = frame_counts(&durations, settings.rate_hz)?;
             frames = sample(model, &mut ws, &plan, settings, counts)?;
             peaks = peak_velocity_fractions(&model.robot, &frames, counts);
+            // A speed that slowing does not lower is not a matter of timing: stop.
+            if (0..SEGMENTS).any(|k| before[k] > 1.0 && peaks[k] >= before[k]) {
+                break;
+            }
         }
     }
     let dt = 1.0 / settings.rate_hz;

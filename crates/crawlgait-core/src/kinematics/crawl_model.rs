@@ -76,6 +76,10 @@ pub struct CrawlFrames {
     pub knees: [usize; 2],
     /// Chest contact frame.
     pub chest: usize,
+    /// Frames on the trunk's lower front edge (the crawl cycle's resting support).
+    pub trunk_edge: Vec<usize>,
+    /// Frames at the centres of trunk-rigid spheres that carry a trunk tilted further.
+    pub trunk_spheres: Vec<usize>,
 }
 
 /// A robot set up for the projected-profile crawl: immutable and shared by all threads.
@@ -401,6 +405,8 @@ fn resolve_frames(robot: &RobotModel, profile: &RobotProfile) -> Result<CrawlFra
             robot.frame_id(&c.knees.right)?,
         ],
         chest: robot.frame_id(&c.chest)?,
+        trunk_edge: ids(&c.trunk_edge)?,
+        trunk_spheres: ids(&c.trunk_spheres)?,
     })
 }
 

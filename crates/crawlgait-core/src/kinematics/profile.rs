@@ -118,6 +118,15 @@ pub struct ContactProfile {
     pub knees: Sides<String>,
     /// Chest contact frame (open-chain phase).
     pub chest: String,
+    /// The points the prone trunk rests on in the crawl cycle when tilted head up: frames on the
+    /// lower front edge of the torso (e.g. its two corners). Empty: the robot cannot run the
+    /// cycle (`gait::cycle` says so).
+    #[serde(default)]
+    pub trunk_edge: Vec<String>,
+    /// Frames at the centres of spheres rigid with the trunk (the hips of the Nao) that carry it
+    /// when tilted further; the contact is the sphere's radius below. Optional.
+    #[serde(default)]
+    pub trunk_spheres: Vec<String>,
 }
 
 /// A robot profile.
@@ -244,7 +253,9 @@ impl RobotProfile {
         .chain(c.toes.left.iter())
         .chain(c.toes.right.iter())
         .chain(c.forearms.left.iter())
-        .chain(c.forearms.right.iter());
+        .chain(c.forearms.right.iter())
+        .chain(c.trunk_edge.iter())
+        .chain(c.trunk_spheres.iter());
         for frame in frames {
             model.frame_id(frame)?;
         }

@@ -8,10 +8,12 @@
 //! lower front edge of the torso (the trunk tilted head up by 13 to 27 deg) there are poses
 //! within every joint limit for alpha from about -40 to -85 deg.
 //!
-//! A resting pose is found at a given alpha by scanning (theta3, theta4) on a 2.5 deg grid, then
+//! A resting pose is found at a given alpha by scanning theta3 in 2.5 deg and theta4 in 1.25 deg
+//! steps, then
 //! solving theta3 by bisection so that the lowest point of the trunk's collision shapes is
-//! exactly on the floor; of the candidates within the joint limits whose other shapes clear the
-//! floor, the one with the best [`RestingPose::score`] is kept.
+//! exactly on the floor. Of the candidates within the joint limits whose other shapes clear the
+//! floor, with a [`RestingPose::score`] of at least [`MIN_SCORE`] and resting on an allowed
+//! support, the rearmost or foremost is kept ([`RestingChoice`]).
 
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{
@@ -130,7 +132,8 @@ pub(crate) fn trunk_bodies(model: &CrawlModel) -> Vec<usize> {
     let chest = robot.frame(model.frames.chest).body;
     let mut rigid = vec![false; robot.bodies().len()];
     rigid[chest] = true;
-    // Parents come before children: one pass down the tree, then one up to the root.
+    // Parents come before children: one pass down the tree from the chest's body (a body above
+    // it, joined by a fixed-valued joint, is not counted: the trunk's supports are below it).
     for (b, body) in robot.bodies().iter().enumerate() {
         if let Some(j) = body.parent_joint {
             let joint = &robot.joints()[j];
@@ -256,7 +259,7 @@ pub(crate) fn resting_pose(
     let contact_bodies = contact_bodies(model);
     let moving = model.moving_joints();
     let step = deg_to_rad(1.0) * span.signum();
-    let count = (span.abs() / step.abs()).floor() as usize;
+    let count = (span.abs() / step.abs() + 1e-9).floor() as usize;
     // One evaluator per thread; the alphas' poses collected in alpha order (deterministic).
     let poses: Vec<RestingPose> = (0..=count)
         .into_par_iter()
