@@ -32,7 +32,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::gait::spline::{AnglesAndRates, GaitParameterization, Parameterization};
+use crate::gait::spline::{
+    AnglesAndRates, CubicWeights, GaitParameterization, Parameterization, dot4,
+};
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{closed_chain_configuration, collision_height_range};
 use crate::optimize::problem::{Bounds, Evaluation, LinearEqualities, Problem};
@@ -159,6 +161,16 @@ const _: () =
     assert!(CHANNELS > kernel::TORQUES && CHANNELS <= kernel::TORQUES + kernel::INDICATORS);
 /// Tolerance (rad, m) of the limit and floor indicators.
 const INDICATOR_TOLERANCE: f64 = 1e-6;
+/// Tolerance (rad) of the theta3, theta4 and alpha range indicators.
+const RANGE_TOLERANCE: f64 = 1e-9;
+
+/// The running sums of [`CostModel::evaluate`] over the samples.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    torque_cost: f64,
+    violations: Violations,
+    measure: f64,
+}
 
 /// The cost of gaits for one crawl model and torque table: immutable, shared by threads.
 #[derive(Debug, Clone)]
@@ -178,6 +190,8 @@ pub struct CostModel {
     /// What the torques come from (the table's source).
     pub torque_source: String,
     times: Vec<f64>,
+    /// The cubic weights at `times` (empty for a piecewise parameterisation).
+    cubic_weights: Vec<CubicWeights>,
     quadrature: Vec<f64>,
     alpha_range: [f64; 2],
 }
@@ -272,6 +286,7 @@ impl CostModel {
             channels,
             &values,
             &ok,
+            settings.weights,
             kernel::IndicatorThresholds {
                 lowest_allowed: [
                     hip_threshold_m,
@@ -295,6 +310,10 @@ impl CostModel {
         quadrature[0] = 0.5 * dt;
         quadrature[n - 1] = 0.5 * dt;
         let (alpha_start, alpha_end) = alpha_ends(&parameterization);
+        let cubic_weights = times
+            .iter()
+            .map_while(|&t| parameterization.cubic_weights(t))
+            .collect();
         Ok(Self {
             interpolant,
             fast,
@@ -306,6 +325,7 @@ impl CostModel {
             ],
             torque_joints,
             torque_source: table.source.clone(),
+            cubic_weights,
             times,
             quadrature,
             alpha_range: [alpha_start.min(alpha_end), alpha_start.max(alpha_end)],
@@ -319,83 +339,135 @@ impl CostModel {
     }
 
     /// The breakdown of the gait with parameters `params`. Allocation-free (`samples` is the
-    /// scratch from [`CostModel::scratch`]); the inner loop is the specialised trilinear kernel
-    /// (`cost/kernel.rs`), equal to [`CostModel::evaluate_reference`] up to rounding.
+    /// scratch from [`CostModel::scratch`], one slot per sample time); the inner loop is the
+    /// specialised trilinear kernel (`cost/kernel.rs`), equal to
+    /// [`CostModel::evaluate_reference`] up to rounding. For [`Seed12`](crate::gait::spline::Seed12)
+    /// and [`Code9`](crate::gait::spline::Code9) the angles come from cubic weights precomputed
+    /// at the sample times (bit-identical to [`Parameterization::sample_into`]) and `samples` is
+    /// not written.
     pub fn evaluate(
         &self,
         params: &[f64],
         samples: &mut [AnglesAndRates],
     ) -> Result<CostBreakdown> {
-        self.parameterization
-            .sample_into(params, &self.times, samples)?;
-        let mut b = CostBreakdown::default();
-        let mut v = Violations::default();
-        let mut measure = 0.0;
-        let w = self.settings.weights;
-        let tol = 1e-9;
+        if samples.len() != self.times.len() {
+            return Err(Error::Dimension {
+                what: "cost scratch (one slot per sample time)".to_string(),
+                expected: self.times.len(),
+                actual: samples.len(),
+            });
+        }
+        let mut sums = Sums::default();
+        match (
+            self.cubic_weights.as_slice(),
+            self.parameterization.cubic_coefficients(params)?,
+        ) {
+            (weights, Some(c)) if weights.len() == self.quadrature.len() => {
+                for (w, &quadrature) in weights.iter().zip(&self.quadrature) {
+                    let angles = [
+                        dot4(&w.values, &c[0]),
+                        dot4(&w.values, &c[1]),
+                        dot4(&w.values, &c[2]),
+                    ];
+                    let alpha_rate = dot4(&w.rates, &c[2]);
+                    self.add_sample(&mut sums, angles, alpha_rate, quadrature);
+                }
+            }
+            _ => {
+                self.parameterization
+                    .sample_into(params, &self.times, samples)?;
+                for ((angles, rates), &quadrature) in samples.iter().zip(&self.quadrature) {
+                    self.add_sample(&mut sums, *angles, rates[2], quadrature);
+                }
+            }
+        }
+        Ok(self.breakdown(sums.torque_cost, sums.violations, sums.measure))
+    }
+
+    /// One sample of [`CostModel::evaluate`]: the same indicators, in the same order, as
+    /// [`CostModel::evaluate_reference`].
+    #[inline(always)]
+    fn add_sample(&self, sums: &mut Sums, angles: [f64; 3], alpha_rate: f64, weight: f64) {
+        let [t3, t4, a] = angles;
+        let tol = RANGE_TOLERANCE;
         let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
         let [a_low, a_high] = self.alpha_range;
-        let joint_limits = self.settings.joint_limits;
-        for ((angles, rates), &weight) in samples.iter().zip(&self.quadrature) {
-            let [t3, t4, a] = *angles;
-            let mut excess = 0.0;
-            let e3 = (t3_low - t3).max(t3 - t3_high);
+        // `if x > y { x } else { y }` equals f64::max here (both operands are NaN together).
+        let larger = |x: f64, y: f64| if x > y { x } else { y };
+        let e3 = larger(t3_low - t3, t3 - t3_high);
+        let e4 = larger(t4_low - t4, t4 - t4_high);
+        let ea = larger(a_low - a, a - a_high);
+        let mut excess = 0.0;
+        let mut violated = false;
+        // One branch for the usual case (no range or rate indicator on).
+        if (e3 > tol) | (e4 > tol) | (ea > tol) | (alpha_rate >= 0.0) {
+            let v = &mut sums.violations;
             if e3 > tol {
                 v.theta3_range_s += weight;
                 excess += e3;
             }
-            let e4 = (t4_low - t4).max(t4 - t4_high);
             if e4 > tol {
                 v.theta4_range_s += weight;
                 excess += e4;
             }
-            let ea = (a_low - a).max(a - a_high);
             if ea > tol {
                 v.alpha_range_s += weight;
                 excess += ea;
             }
-            if rates[2] >= 0.0 {
+            if alpha_rate >= 0.0 {
                 v.alpha_rate_s += weight;
-                excess += rates[2] + 1e-3;
+                excess += alpha_rate + 1e-3;
             }
-            match self.fast.evaluate(t3, t4, a) {
-                None => {
-                    v.no_torque_s += weight;
-                    excess += 1.0;
-                }
-                Some(kernel::Interpolated {
-                    torques: out,
-                    indicators,
-                }) => {
-                    let c_tau = w[0] * out[0] * out[0]
-                        + w[1] * out[1] * out[1]
-                        + w[2] * out[2] * out[2]
-                        + w[3] * out[3] * out[3];
-                    b.torque_cost += weight * c_tau;
-                    let [hip, margin, lowest, _] = indicators;
-                    let below = self.hip_threshold_m - hip;
-                    if below > 0.0 {
-                        v.hip_height_s += weight;
-                        excess += below;
-                    }
-                    if joint_limits && margin < -INDICATOR_TOLERANCE {
-                        v.joint_limits_s += weight;
-                        excess -= margin;
-                    }
-                    if lowest < -INDICATOR_TOLERANCE {
-                        v.body_in_floor_s += weight;
-                        excess -= lowest;
-                    }
-                }
-            }
-            measure += weight * excess;
+            violated = true;
         }
+        let (state, located) = self.fast.locate(t3, t4, a);
+        match state {
+            kernel::CellState::NotOk => {
+                sums.violations.no_torque_s += weight;
+                excess += 1.0;
+                violated = true;
+            }
+            kernel::CellState::Safe => {
+                sums.torque_cost += weight * self.fast.torque_square_sum(&located);
+            }
+            kernel::CellState::Check => {
+                sums.torque_cost += weight * self.fast.torque_square_sum(&located);
+                let [hip, margin, lowest, _] = self.fast.indicators(&located);
+                let v = &mut sums.violations;
+                let below = self.hip_threshold_m - hip;
+                if below > 0.0 {
+                    v.hip_height_s += weight;
+                    excess += below;
+                    violated = true;
+                }
+                if self.settings.joint_limits && margin < -INDICATOR_TOLERANCE {
+                    v.joint_limits_s += weight;
+                    excess -= margin;
+                    violated = true;
+                }
+                if lowest < -INDICATOR_TOLERANCE {
+                    v.body_in_floor_s += weight;
+                    excess -= lowest;
+                    violated = true;
+                }
+            }
+        }
+        if violated {
+            sums.measure += weight * excess;
+        }
+    }
+
+    /// The breakdown from the sums over the samples.
+    fn breakdown(&self, torque_cost: f64, v: Violations, measure: f64) -> CostBreakdown {
         let total = v.total_s();
-        b.violations = v;
-        b.penalty = self.settings.violation_constant * total;
-        b.seed_total = b.torque_cost + b.penalty;
-        b.violation_measure = if total > 0.0 { total + measure } else { 0.0 };
-        Ok(b)
+        let penalty = self.settings.violation_constant * total;
+        CostBreakdown {
+            torque_cost,
+            violations: v,
+            penalty,
+            seed_total: torque_cost + penalty,
+            violation_measure: if total > 0.0 { total + measure } else { 0.0 },
+        }
     }
 
     /// The same breakdown as [`CostModel::evaluate`], computed the straightforward way (the

@@ -173,33 +173,83 @@ impl Default for Seed12 {
     }
 }
 
-/// Value and derivative (per unit u) of the Bezier cubic with control values `b` at `u`.
+/// The weights of one cubic curve's four coefficients at one time: the angle is
+/// `dot4(&values, &c)` and its rate `dot4(&rates, &c)` (rad/s) for the coefficients `c` of
+/// [`GaitParameterization::cubic_coefficients`]. [`Seed12`] and [`Code9`] evaluate through these
+/// weights, so weights computed once per sample time (the cost model does) give bit-identical
+/// angles and rates to [`Parameterization::sample_into`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CubicWeights {
+    /// Weights of the angle.
+    pub values: [f64; 4],
+    /// Weights of the rate (per second: the duration is folded in).
+    pub rates: [f64; 4],
+}
+
+/// `w[0] c[0] + w[1] c[1] + w[2] c[2] + w[3] c[3]`, summed left to right (the one rounding
+/// order every cubic evaluation uses).
+#[inline(always)]
+pub fn dot4(w: &[f64; 4], c: &[f64; 4]) -> f64 {
+    w[0] * c[0] + w[1] * c[1] + w[2] * c[2] + w[3] * c[3]
+}
+
+/// Bernstein weights of a Bezier cubic at `u = t / duration` (values, and slopes per second).
 #[inline]
-fn bezier(b: [f64; 4], u: f64) -> (f64, f64) {
+fn bezier_weights(t: f64, duration: f64) -> CubicWeights {
+    let u = t / duration;
     let v = 1.0 - u;
-    let value =
-        b[0] * v * v * v + 3.0 * b[1] * u * v * v + 3.0 * b[2] * u * u * v + b[3] * u * u * u;
-    let slope = 3.0 * ((b[1] - b[0]) * v * v + 2.0 * (b[2] - b[1]) * u * v + (b[3] - b[2]) * u * u);
-    (value, slope)
+    CubicWeights {
+        values: [v * v * v, 3.0 * u * v * v, 3.0 * u * u * v, u * u * u],
+        rates: [
+            -3.0 * v * v / duration,
+            3.0 * v * (v - 2.0 * u) / duration,
+            3.0 * u * (2.0 * v - u) / duration,
+            3.0 * u * u / duration,
+        ],
+    }
+}
+
+/// Monomial weights `[1, u, u^2, u^3]` at `u = t / duration` (values, and slopes per second).
+#[inline]
+fn monomial_weights(t: f64, duration: f64) -> CubicWeights {
+    let u = t / duration;
+    CubicWeights {
+        values: [1.0, u, u * u, u * u * u],
+        rates: [
+            0.0,
+            1.0 / duration,
+            2.0 * u / duration,
+            3.0 * u * u / duration,
+        ],
+    }
+}
+
+/// Angles and rates from the per-angle coefficients and the weights at one time.
+#[inline(always)]
+pub fn cubic_sample(coefficients: &[[f64; 4]; 3], w: &CubicWeights) -> AnglesAndRates {
+    let mut angles = [0.0; 3];
+    let mut rates = [0.0; 3];
+    for k in 0..3 {
+        angles[k] = dot4(&w.values, &coefficients[k]);
+        rates[k] = dot4(&w.rates, &coefficients[k]);
+    }
+    (angles, rates)
 }
 
 impl Seed12 {
+    /// The control values of `[theta3, theta4, alpha]` (alpha's ends from the fields).
     #[inline]
-    fn evaluate_unchecked(&self, p: &[f64], t: f64) -> AnglesAndRates {
-        let u = t / self.duration_s;
-        let controls = [
+    fn coefficients(&self, p: &[f64]) -> [[f64; 4]; 3] {
+        [
             [p[0], p[1], p[2], p[3]],
             [p[4], p[5], p[6], p[7]],
             [self.alpha_start_rad, p[9], p[10], self.alpha_end_rad],
-        ];
-        let mut angles = [0.0; 3];
-        let mut rates = [0.0; 3];
-        for k in 0..3 {
-            let (value, slope) = bezier(controls[k], u);
-            angles[k] = value;
-            rates[k] = slope / self.duration_s;
-        }
-        (angles, rates)
+        ]
+    }
+
+    #[inline]
+    fn evaluate_unchecked(&self, p: &[f64], t: f64) -> AnglesAndRates {
+        cubic_sample(&self.coefficients(p), &bezier_weights(t, self.duration_s))
     }
 }
 
@@ -303,23 +353,21 @@ impl Default for Code9 {
 }
 
 impl Code9 {
+    /// The monomial coefficients `[q(0), c1, c2, c3]` of `[theta3, theta4, alpha]`.
+    #[inline]
+    fn coefficients(&self, p: &[f64]) -> [[f64; 4]; 3] {
+        // Output order [theta3, theta4, alpha]; parameter blocks [alpha, theta3, theta4], each
+        // [c3, c2, c1].
+        [
+            [self.theta3_start_rad, p[5], p[4], p[3]],
+            [self.theta4_start_rad, p[8], p[7], p[6]],
+            [self.alpha_start_rad, p[2], p[1], p[0]],
+        ]
+    }
+
     #[inline]
     fn evaluate_unchecked(&self, p: &[f64], t: f64) -> AnglesAndRates {
-        let u = t / self.duration_s;
-        // Output order [theta3, theta4, alpha]; parameter blocks [alpha, theta3, theta4].
-        let blocks = [
-            (3, self.theta3_start_rad),
-            (6, self.theta4_start_rad),
-            (0, self.alpha_start_rad),
-        ];
-        let mut angles = [0.0; 3];
-        let mut rates = [0.0; 3];
-        for (k, (offset, start)) in blocks.into_iter().enumerate() {
-            let (c3, c2, c1) = (p[offset], p[offset + 1], p[offset + 2]);
-            angles[k] = ((c3 * u + c2) * u + c1) * u + start;
-            rates[k] = ((3.0 * c3 * u + 2.0 * c2) * u + c1) / self.duration_s;
-        }
-        (angles, rates)
+        cubic_sample(&self.coefficients(p), &monomial_weights(t, self.duration_s))
     }
 }
 
@@ -413,6 +461,34 @@ impl GaitParameterization {
             GaitParameterization::Seed12(p) => p,
             GaitParameterization::Code9(p) => p,
             GaitParameterization::NaturalSpline(p) => p,
+        }
+    }
+}
+
+impl GaitParameterization {
+    /// The cubic weights at time `t` (s), for the parameterisations that are one cubic per angle
+    /// ([`Seed12`], [`Code9`]); `None` for [`NaturalSpline`] (piecewise).
+    pub fn cubic_weights(&self, t: f64) -> Option<CubicWeights> {
+        match self {
+            GaitParameterization::Seed12(s) => Some(bezier_weights(t, s.duration_s)),
+            GaitParameterization::Code9(c) => Some(monomial_weights(t, c.duration_s)),
+            GaitParameterization::NaturalSpline(_) => None,
+        }
+    }
+
+    /// The per-angle coefficients of `params` that [`GaitParameterization::cubic_weights`]
+    /// weigh (checks the length); `None` for [`NaturalSpline`].
+    pub fn cubic_coefficients(&self, params: &[f64]) -> Result<Option<[[f64; 4]; 3]>> {
+        match self {
+            GaitParameterization::Seed12(s) => {
+                check_dimension("Seed12", 12, params)?;
+                Ok(Some(s.coefficients(params)))
+            }
+            GaitParameterization::Code9(c) => {
+                check_dimension("Code9", 9, params)?;
+                Ok(Some(c.coefficients(params)))
+            }
+            GaitParameterization::NaturalSpline(_) => Ok(None),
         }
     }
 }

@@ -54,22 +54,46 @@ impl ClampedAxis {
     /// Cell and fraction of `x`, clamped onto the axis (NaN goes to the first node).
     #[inline(always)]
     fn locate(&self, x: f64) -> (usize, f64) {
-        // f64::max and f64::min return the other operand for NaN, so NaN lands on 0.
-        let t = ((x - self.min) * self.inverse_step)
-            .max(0.0)
-            .min(self.last_node);
-        // t is in [0, count - 1] here, so the (cheap) i32 conversion is exact; the grid's node
-        // count is far below i32::MAX (checked in `new`).
-        let i = (t as i32).min(self.last_cell);
+        let t = (x - self.min) * self.inverse_step;
+        // Written as comparisons (one maxsd / minsd each) rather than f64::max / f64::min, whose
+        // NaN handling costs extra instructions: `t > 0` is false for NaN, so NaN lands on 0.
+        let t = if t > 0.0 { t } else { 0.0 };
+        let t = if t < self.last_node {
+            t
+        } else {
+            self.last_node
+        };
+        // t is in [0, count - 1] here, so the i32 conversion is exact (truncation = floor); the
+        // grid's node count is far below i32::MAX (checked in `new`).
+        let i = t as i32;
+        let i = if i < self.last_cell {
+            i
+        } else {
+            self.last_cell
+        };
         (i as usize, t - f64::from(i))
     }
+}
+
+/// A located query: its cell, the cell's first node and the 8 corner weights (in [`CORNERS`]
+/// order).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Located {
+    /// The cell index.
+    cell: usize,
+    /// The grid index of the cell's first corner.
+    node: usize,
+    /// The trilinear weights of the 8 corners.
+    weights: [f64; 8],
 }
 
 /// The cost's channels on the grid, with per-cell flags (see the module documentation).
 #[derive(Debug, Clone)]
 pub(super) struct CostGrid {
-    /// Torques per grid point, grid index order (alpha fastest).
-    torques: Vec<[f64; TORQUES]>,
+    /// Per cell, the 8 corners' torques (in [`CORNERS`] order) scaled by the square root of
+    /// their cost weights, so the weighted sum of squares is a plain sum of squares and each
+    /// sample reads one contiguous 256-byte block.
+    cell_torques: Vec<[[f64; TORQUES]; 8]>,
     /// Indicator channels per grid point.
     indicators: Vec<[f64; INDICATORS]>,
     /// Per cell, `(i3 * (n4 - 1) + i4) * (na - 1) + ia`: [`CELL_NOT_OK`] when a corner is not
@@ -84,34 +108,40 @@ pub(super) struct CostGrid {
     cell_strides: [usize; 2],
 }
 
-/// What [`CostGrid::evaluate`] found at one query.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Interpolated {
-    /// The torque channels.
-    pub(super) torques: [f64; TORQUES],
-    /// The indicator channels, or `+inf` in a safe cell (where none can be on).
-    pub(super) indicators: [f64; INDICATORS],
+/// Whether a located cell can be interpolated, and whether its indicators must be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum CellState {
+    /// A corner is not Ok: nothing can be interpolated.
+    NotOk,
+    /// No indicator can be on anywhere in the cell.
+    Safe,
+    /// The indicator channels must be interpolated.
+    Check,
 }
 
 impl CostGrid {
     /// From `TORQUES + 3` values per node (`values[point * channels + channel]`: the torques,
-    /// then the indicator channels), the Ok flags and the indicator thresholds. Needs at least 2
-    /// and fewer than 2^31 nodes per axis (the caller builds the `GridInterpolator` from the same
-    /// data first, which checks the counts; a grid of 2^31 nodes per axis could not be held in
-    /// memory anyway).
+    /// then the indicator channels), the Ok flags, the torque weights (>= 0) and the indicator
+    /// thresholds. Needs at least 2 and fewer than 2^31 nodes per axis (the caller builds the
+    /// `GridInterpolator` from the same data first, which checks the counts; a grid of 2^31
+    /// nodes per axis could not be held in memory anyway).
     pub(super) fn new(
         grid: &Grid3,
         channels: usize,
         values: &[f64],
         ok: &[bool],
+        weights: [f64; TORQUES],
         thresholds: IndicatorThresholds,
     ) -> Self {
         debug_assert!(channels > TORQUES && channels <= TORQUES + INDICATORS);
+        let scale = weights.map(f64::sqrt);
         let mut torques = Vec::with_capacity(grid.len());
         let mut indicators = Vec::with_capacity(grid.len());
         for chunk in values.chunks_exact(channels) {
             let mut t = [0.0; TORQUES];
-            t.copy_from_slice(&chunk[..TORQUES]);
+            for ((slot, value), scale) in t.iter_mut().zip(chunk).zip(scale) {
+                *slot = scale * value;
+            }
             torques.push(t);
             let mut i = [f64::INFINITY; INDICATORS];
             i[..channels - TORQUES].copy_from_slice(&chunk[TORQUES..]);
@@ -124,15 +154,21 @@ impl CostGrid {
             last_cell: i32::try_from(axis.count.saturating_sub(2)).unwrap_or(i32::MAX),
         });
         let (n3, n4, na) = (grid.theta3.count, grid.theta4.count, grid.alpha.count);
-        let mut cells = Vec::with_capacity(n3.saturating_sub(1) * n4.saturating_sub(1) * na);
+        let cell_count = n3.saturating_sub(1) * n4.saturating_sub(1) * na.saturating_sub(1);
+        let mut cells = Vec::with_capacity(cell_count);
+        let mut cell_torques = Vec::with_capacity(cell_count);
         for c3 in 0..n3.saturating_sub(1) {
             for c4 in 0..n4.saturating_sub(1) {
                 for ca in 0..na.saturating_sub(1) {
                     let mut all_ok = true;
                     let mut safe = true;
-                    for (d3, d4, da) in CORNERS {
+                    let mut corners = [[0.0; TORQUES]; 8];
+                    for ((d3, d4, da), corner) in CORNERS.into_iter().zip(&mut corners) {
                         let index = grid.index(c3 + d3, c4 + d4, ca + da);
                         all_ok &= ok[index];
+                        if ok[index] {
+                            *corner = torques[index];
+                        }
                         for (value, lowest) in
                             indicators[index].iter().zip(thresholds.lowest_allowed)
                         {
@@ -140,6 +176,7 @@ impl CostGrid {
                             safe &= *value > lowest + SAFE_MARGIN;
                         }
                     }
+                    cell_torques.push(corners);
                     cells.push(match (all_ok, safe) {
                         (false, _) => CELL_NOT_OK,
                         (true, true) => CELL_SAFE,
@@ -149,7 +186,7 @@ impl CostGrid {
             }
         }
         CostGrid {
-            torques,
+            cell_torques,
             indicators,
             cells,
             axes,
@@ -158,52 +195,72 @@ impl CostGrid {
         }
     }
 
-    /// The channels at `(theta3, theta4, alpha)` (clamped onto the grid), or `None` when the
-    /// cell touches a node that is not Ok.
+    /// Locates `(theta3, theta4, alpha)`, clamped onto the grid, and says what its cell allows.
     #[inline(always)]
-    pub(super) fn evaluate(&self, theta3: f64, theta4: f64, alpha: f64) -> Option<Interpolated> {
+    pub(super) fn locate(&self, theta3: f64, theta4: f64, alpha: f64) -> (CellState, Located) {
         let (i3, f3) = self.axes[0].locate(theta3);
         let (i4, f4) = self.axes[1].locate(theta4);
         let (ia, fa) = self.axes[2].locate(alpha);
         let cell = i3 * self.cell_strides[0] + i4 * self.cell_strides[1] + ia;
-        let state = self.cells.get(cell).copied().unwrap_or(CELL_NOT_OK);
-        if state == CELL_NOT_OK {
-            return None;
-        }
+        let state = match self.cells.get(cell).copied().unwrap_or(CELL_NOT_OK) {
+            CELL_SAFE => CellState::Safe,
+            CELL_CHECK => CellState::Check,
+            _ => CellState::NotOk,
+        };
         let [s3, s4] = self.strides;
-        let base = i3 * s3 + i4 * s4 + ia;
         let (g3, g4, ga) = (1.0 - f3, 1.0 - f4, 1.0 - fa);
         let (w00, w01, w10, w11) = (g3 * g4, g3 * f4, f3 * g4, f3 * f4);
-        let weights = [
-            (0, w00 * ga, w00 * fa),
-            (s4, w01 * ga, w01 * fa),
-            (s3, w10 * ga, w10 * fa),
-            (s3 + s4, w11 * ga, w11 * fa),
-        ];
-        let torques = trilinear(self.torques.get(base..base + s3 + s4 + 2)?, &weights);
-        let indicators = if state == CELL_SAFE {
-            [f64::INFINITY; INDICATORS]
-        } else {
-            trilinear(self.indicators.get(base..base + s3 + s4 + 2)?, &weights)
+        let located = Located {
+            cell,
+            node: i3 * s3 + i4 * s4 + ia,
+            weights: [
+                w00 * ga,
+                w00 * fa,
+                w01 * ga,
+                w01 * fa,
+                w10 * ga,
+                w10 * fa,
+                w11 * ga,
+                w11 * fa,
+            ],
         };
-        Some(Interpolated {
-            torques,
-            indicators,
-        })
+        (state, located)
     }
-}
 
-/// `sum` over the 4 alpha edges of a cell of `w_low * low + w_high * high`, per lane.
-#[inline(always)]
-fn trilinear<const N: usize>(block: &[[f64; N]], weights: &[(usize, f64, f64); 4]) -> [f64; N] {
-    let mut out = [0.0; N];
-    for &(offset, w_low, w_high) in weights {
-        let (low, high) = (&block[offset], &block[offset + 1]);
-        for c in 0..N {
-            out[c] += w_low * low[c] + w_high * high[c];
+    /// The weighted sum of squared torques `sum_i w_i tau_i^2` at a located query (a cell that
+    /// is not [`CellState::NotOk`]; 0 for a cell index out of range, which `locate` never gives).
+    #[inline(always)]
+    pub(super) fn torque_square_sum(&self, located: &Located) -> f64 {
+        let Some(corners) = self.cell_torques.get(located.cell) else {
+            return 0.0;
+        };
+        let mut out = [0.0; TORQUES];
+        for (corner, w) in corners.iter().zip(located.weights) {
+            for c in 0..TORQUES {
+                out[c] += w * corner[c];
+            }
         }
+        out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]
     }
-    out
+
+    /// The indicator channels at a located query in a [`CellState::Check`] cell (`+inf` if the
+    /// cell index were out of range, which `locate` never gives).
+    #[inline]
+    pub(super) fn indicators(&self, located: &Located) -> [f64; INDICATORS] {
+        let [s3, s4] = self.strides;
+        let base = located.node;
+        let Some(block) = self.indicators.get(base..base + s3 + s4 + 2) else {
+            return [f64::INFINITY; INDICATORS];
+        };
+        let mut out = [0.0; INDICATORS];
+        for ((d3, d4, da), w) in CORNERS.into_iter().zip(located.weights) {
+            let corner = &block[d3 * s3 + d4 * s4 + da];
+            for c in 0..INDICATORS {
+                out[c] += w * corner[c];
+            }
+        }
+        out
+    }
 }
 
 /// The corner offsets `(d3, d4, da)` of a cell.
