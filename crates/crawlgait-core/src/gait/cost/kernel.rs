@@ -22,10 +22,12 @@ use crate::statics::grid::Grid3;
 pub(super) const TORQUES: usize = 4;
 /// Indicator channels (hip height, limit margin, lowest point), padded to 4.
 pub(super) const INDICATORS: usize = 4;
-/// Whether a cell may be interpolated, and whether its indicator channels must be.
-const CELL_NOT_OK: u8 = 0;
-const CELL_SAFE: u8 = 1;
-const CELL_CHECK: u8 = 2;
+/// Whether a cell may be interpolated, and whether its indicator channels must be: a cell's
+/// entry is [`CELL_NOT_OK`], [`CELL_SAFE`], or `CELL_CHECK + k` for the cell whose indicator
+/// corners are `check_indicators[k]`.
+const CELL_NOT_OK: u32 = 0;
+const CELL_SAFE: u32 = 1;
+const CELL_CHECK: u32 = 2;
 /// Margin (m, rad) by which every corner of a "safe" cell clears each indicator threshold: far
 /// above the rounding of a trilinear interpolation (a convex combination of the corners, so it
 /// never goes below the smallest corner by more than a few ulps).
@@ -46,9 +48,15 @@ struct ClampedAxis {
     inverse_step: f64,
     /// `count - 1`, as a float: the largest fractional index.
     last_node: f64,
+    /// `count - 2` as a float: the last cell.
+    last_cell_float: f64,
     /// `count - 2`: the last cell.
-    last_cell: i32,
+    last_cell: u32,
 }
+
+/// 2^52: adding it to a float in `[0, 2^31)` leaves the nearest integer in the low 32 bits of
+/// the sum's representation (one add and one move instead of the saturating `as` conversion).
+const ROUND_TO_INTEGER: f64 = 4_503_599_627_370_496.0;
 
 impl ClampedAxis {
     /// Cell and fraction of `x`, clamped onto the axis (NaN goes to the first node).
@@ -63,26 +71,36 @@ impl ClampedAxis {
         } else {
             self.last_node
         };
-        // t is in [0, count - 1] here, so the i32 conversion is exact (truncation = floor); the
-        // grid's node count is far below i32::MAX (checked in `new`).
-        let i = t as i32;
-        let i = if i < self.last_cell {
-            i
+        // t is in [0, count - 1] here, far below 2^31 (the node count is checked in `new`):
+        // the nearest integer, then one down if it is above t, is the floor.
+        let nearest = (t + ROUND_TO_INTEGER).to_bits() as u32;
+        let nearest_float = f64::from(nearest);
+        let above = nearest_float > t;
+        let floor = nearest - u32::from(above);
+        let floor_float = if above {
+            nearest_float - 1.0
         } else {
-            self.last_cell
+            nearest_float
         };
-        (i as usize, t - f64::from(i))
+        // The last node belongs to the last cell (fraction 1).
+        let i = floor.min(self.last_cell);
+        let i_float = if floor_float < self.last_cell_float {
+            floor_float
+        } else {
+            self.last_cell_float
+        };
+        (i as usize, t - i_float)
     }
 }
 
-/// A located query: its cell, the cell's first node and the 8 corner weights (in [`CORNERS`]
+/// A located query: its cell, its entry in `cells` and the 8 corner weights (in [`CORNERS`]
 /// order).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Located {
     /// The cell index.
     cell: usize,
-    /// The grid index of the cell's first corner.
-    node: usize,
+    /// The cell's entry in `cells`.
+    entry: u32,
     /// The trilinear weights of the 8 corners.
     weights: [f64; 8],
 }
@@ -94,16 +112,15 @@ pub(super) struct CostGrid {
     /// their cost weights, so the weighted sum of squares is a plain sum of squares and each
     /// sample reads one contiguous 256-byte block.
     cell_torques: Vec<[[f64; TORQUES]; 8]>,
-    /// Indicator channels per grid point.
-    indicators: Vec<[f64; INDICATORS]>,
+    /// The 8 corners' indicator channels of each cell that must check them (the others never
+    /// read them), indexed by the cell's entry in `cells` minus [`CELL_CHECK`].
+    check_indicators: Vec<[[f64; INDICATORS]; 8]>,
     /// Per cell, `(i3 * (n4 - 1) + i4) * (na - 1) + ia`: [`CELL_NOT_OK`] when a corner is not
     /// Ok, [`CELL_SAFE`] when every corner clears every indicator threshold by [`SAFE_MARGIN`]
     /// (so no indicator can turn on inside: trilinear values lie between the corners'), else
-    /// [`CELL_CHECK`].
-    cells: Vec<u8>,
+    /// [`CELL_CHECK`] plus the cell's index in `check_indicators`.
+    cells: Vec<u32>,
     axes: [ClampedAxis; 3],
-    /// Node strides of theta3 and theta4 (alpha's is 1).
-    strides: [usize; 2],
     /// Cell strides of theta3 and theta4 (alpha's is 1).
     cell_strides: [usize; 2],
 }
@@ -151,24 +168,32 @@ impl CostGrid {
             min: axis.min,
             inverse_step: 1.0 / axis.step,
             last_node: (axis.count - 1) as f64,
-            last_cell: i32::try_from(axis.count.saturating_sub(2)).unwrap_or(i32::MAX),
+            last_cell_float: axis.count.saturating_sub(2) as f64,
+            last_cell: u32::try_from(axis.count.saturating_sub(2)).unwrap_or(u32::MAX),
         });
         let (n3, n4, na) = (grid.theta3.count, grid.theta4.count, grid.alpha.count);
         let cell_count = n3.saturating_sub(1) * n4.saturating_sub(1) * na.saturating_sub(1);
         let mut cells = Vec::with_capacity(cell_count);
         let mut cell_torques = Vec::with_capacity(cell_count);
+        let mut check_indicators = Vec::new();
         for c3 in 0..n3.saturating_sub(1) {
             for c4 in 0..n4.saturating_sub(1) {
                 for ca in 0..na.saturating_sub(1) {
                     let mut all_ok = true;
                     let mut safe = true;
                     let mut corners = [[0.0; TORQUES]; 8];
-                    for ((d3, d4, da), corner) in CORNERS.into_iter().zip(&mut corners) {
+                    let mut corner_indicators = [[0.0; INDICATORS]; 8];
+                    for (((d3, d4, da), corner), corner_indicator) in CORNERS
+                        .into_iter()
+                        .zip(&mut corners)
+                        .zip(&mut corner_indicators)
+                    {
                         let index = grid.index(c3 + d3, c4 + d4, ca + da);
                         all_ok &= ok[index];
                         if ok[index] {
                             *corner = torques[index];
                         }
+                        *corner_indicator = indicators[index];
                         for (value, lowest) in
                             indicators[index].iter().zip(thresholds.lowest_allowed)
                         {
@@ -180,17 +205,22 @@ impl CostGrid {
                     cells.push(match (all_ok, safe) {
                         (false, _) => CELL_NOT_OK,
                         (true, true) => CELL_SAFE,
-                        (true, false) => CELL_CHECK,
+                        (true, false) => {
+                            check_indicators.push(corner_indicators);
+                            // At most one entry per cell, and a grid has far fewer than 2^32 - 2
+                            // cells (it is held in memory at 512 bytes a cell).
+                            CELL_CHECK
+                                + u32::try_from(check_indicators.len() - 1).unwrap_or(u32::MAX - 2)
+                        }
                     });
                 }
             }
         }
         CostGrid {
             cell_torques,
-            indicators,
+            check_indicators,
             cells,
             axes,
-            strides: [n4 * na, na],
             cell_strides: [(n4 - 1) * (na - 1), na - 1],
         }
     }
@@ -202,17 +232,17 @@ impl CostGrid {
         let (i4, f4) = self.axes[1].locate(theta4);
         let (ia, fa) = self.axes[2].locate(alpha);
         let cell = i3 * self.cell_strides[0] + i4 * self.cell_strides[1] + ia;
-        let state = match self.cells.get(cell).copied().unwrap_or(CELL_NOT_OK) {
+        let entry = self.cells.get(cell).copied().unwrap_or(CELL_NOT_OK);
+        let state = match entry {
+            CELL_NOT_OK => CellState::NotOk,
             CELL_SAFE => CellState::Safe,
-            CELL_CHECK => CellState::Check,
-            _ => CellState::NotOk,
+            _ => CellState::Check,
         };
-        let [s3, s4] = self.strides;
         let (g3, g4, ga) = (1.0 - f3, 1.0 - f4, 1.0 - fa);
         let (w00, w01, w10, w11) = (g3 * g4, g3 * f4, f3 * g4, f3 * f4);
         let located = Located {
             cell,
-            node: i3 * s3 + i4 * s4 + ia,
+            entry,
             weights: [
                 w00 * ga,
                 w00 * fa,
@@ -234,33 +264,35 @@ impl CostGrid {
         let Some(corners) = self.cell_torques.get(located.cell) else {
             return 0.0;
         };
-        let mut out = [0.0; TORQUES];
-        for (corner, w) in corners.iter().zip(located.weights) {
-            for c in 0..TORQUES {
-                out[c] += w * corner[c];
-            }
-        }
+        let out = corner_sum(corners, located.weights);
         out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]
     }
 
-    /// The indicator channels at a located query in a [`CellState::Check`] cell (`+inf` if the
-    /// cell index were out of range, which `locate` never gives).
-    #[inline]
+    /// The indicator channels at a located query in a [`CellState::Check`] cell (`+inf` for
+    /// any other cell, where none can be on).
+    #[inline(always)]
     pub(super) fn indicators(&self, located: &Located) -> [f64; INDICATORS] {
-        let [s3, s4] = self.strides;
-        let base = located.node;
-        let Some(block) = self.indicators.get(base..base + s3 + s4 + 2) else {
+        let Some(corners) = located
+            .entry
+            .checked_sub(CELL_CHECK)
+            .and_then(|k| self.check_indicators.get(k as usize))
+        else {
             return [f64::INFINITY; INDICATORS];
         };
-        let mut out = [0.0; INDICATORS];
-        for ((d3, d4, da), w) in CORNERS.into_iter().zip(located.weights) {
-            let corner = &block[d3 * s3 + d4 * s4 + da];
-            for c in 0..INDICATORS {
-                out[c] += w * corner[c];
-            }
-        }
-        out
+        corner_sum(corners, located.weights)
     }
+}
+
+/// `sum_k weights[k] * corners[k]`, per lane.
+#[inline(always)]
+fn corner_sum<const N: usize>(corners: &[[f64; N]; 8], weights: [f64; 8]) -> [f64; N] {
+    let mut out = [0.0; N];
+    for (corner, w) in corners.iter().zip(weights) {
+        for c in 0..N {
+            out[c] += w * corner[c];
+        }
+    }
+    out
 }
 
 /// The corner offsets `(d3, d4, da)` of a cell.
