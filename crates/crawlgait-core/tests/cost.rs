@@ -15,7 +15,9 @@ mod common;
 use approx::assert_relative_eq;
 use crawlgait_core::Error;
 use crawlgait_core::gait::cost::{CostBreakdown, CostModel, CostSettings, GaitProblem};
-use crawlgait_core::gait::spline::{Code9, GaitParameterization, Parameterization, Seed12};
+use crawlgait_core::gait::spline::{
+    Code9, GaitParameterization, NaturalSpline, Parameterization, Seed12, dot4,
+};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::optimize::{
     Cmaes, CmaesSettings, Executor, ExecutorSettings, GaSettings, GeneticAlgorithm,
@@ -413,6 +415,11 @@ fn fast_check_models() -> &'static Vec<CostModel> {
             for gait in [
                 GaitParameterization::Seed12(seed12(-30.0, -88.0, 1.0)),
                 GaitParameterization::Code9(Code9::default()),
+                // Piecewise: the fast path samples through `sample_into`.
+                GaitParameterization::NaturalSpline(NaturalSpline {
+                    alpha_end_rad: deg_to_rad(-88.0),
+                    ..NaturalSpline::with_knots(4)
+                }),
             ] {
                 for joint_limits in [true, false] {
                     let settings = CostSettings {
@@ -458,6 +465,41 @@ proptest! {
                 .collect();
             assert_fast_equals_reference(cost, &params);
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The cubic weights the fast cost precomputes per sample time give the very bits of
+    /// `Parameterization::evaluate` (so the range and rate indicators match the reference's
+    /// exactly), for Seed12 and Code9 at any time and parameters.
+    #[test]
+    fn cubic_weights_reproduce_the_spline_bits(
+        params in prop::collection::vec(-2.0f64..2.0, 12),
+        unit_time in -0.1f64..1.1,
+    ) {
+        for gait in [
+            GaitParameterization::Seed12(seed12(-30.0, -88.0, 1.3)),
+            GaitParameterization::Code9(Code9::default()),
+        ] {
+            let x = &params[..gait.dimension()];
+            let t = unit_time * gait.duration_s();
+            let (angles, rates) = gait.evaluate(x, t).unwrap_or_else(|e| panic!("{e}"));
+            let w = gait.cubic_weights(t).unwrap_or_else(|| panic!("{gait:?} is cubic"));
+            let c = gait
+                .cubic_coefficients(x)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .unwrap_or_else(|| panic!("{gait:?} is cubic"));
+            for k in 0..3 {
+                prop_assert_eq!(dot4(&w.values, &c[k]).to_bits(), angles[k].to_bits());
+                prop_assert_eq!(dot4(&w.rates, &c[k]).to_bits(), rates[k].to_bits());
+            }
+        }
+        let natural = GaitParameterization::NaturalSpline(NaturalSpline::with_knots(4));
+        prop_assert!(natural.cubic_weights(0.5).is_none());
+        let coefficients = natural.cubic_coefficients(&params[..10]);
+        prop_assert!(matches!(coefficients, Ok(None)));
     }
 }
 

@@ -22,13 +22,19 @@
 //! interpolates across a limit boundary without flagging the safe side, as a clipped excess would.
 //! [`CostModel::exact_violations`] re-checks a gait's samples with the exact poses.
 //!
-//! Speed: [`CostModel::evaluate`] runs a specialised trilinear kernel (`cost/kernel.rs`: corner
-//! weights once per sample for all channels, torques and indicator channels stored apart, cells
-//! whose corners all clear every indicator threshold skip the indicator channels) and allocates
-//! nothing. [`CostModel::evaluate_reference`] is the straightforward evaluation through
+//! Speed: [`CostModel::evaluate`] runs a specialised trilinear kernel (`cost/kernel.rs`: per-cell
+//! corner blocks, torques pre-scaled by the square roots of their weights, corner weights once
+//! per sample for all channels, cells whose corners all clear every indicator threshold skip the
+//! indicator channels) and allocates nothing. For [`Seed12`](crate::gait::spline::Seed12) and
+//! [`Code9`](crate::gait::spline::Code9) the cubic weights at the sample times are computed once
+//! per cost model, so an evaluation forms each angle as a 4-term dot product (bit-identical to
+//! [`Parameterization::sample_into`], which evaluates through the same weights).
+//! [`CostModel::evaluate_reference`] is the straightforward evaluation through
 //! [`GridInterpolator::evaluate_clamped`]; the two agree to 1e-12 relative in the torque cost and
 //! exactly in every indicator time (property-tested in `tests/cost.rs`). Callgrind, V-REP table,
-//! Seed12 grid-centre nominal gait: about 48k instructions per evaluation against 80k.
+//! Seed12 alpha -30 to -88 deg grid-centre nominal gait (the `cost` bench): about 29.5k
+//! instructions per evaluation, against 47k before this kernel's second round and 80k for the
+//! reference.
 
 use serde::{Deserialize, Serialize};
 
@@ -343,8 +349,8 @@ impl CostModel {
     /// specialised trilinear kernel (`cost/kernel.rs`), equal to
     /// [`CostModel::evaluate_reference`] up to rounding. For [`Seed12`](crate::gait::spline::Seed12)
     /// and [`Code9`](crate::gait::spline::Code9) the angles come from cubic weights precomputed
-    /// at the sample times (bit-identical to [`Parameterization::sample_into`]) and `samples` is
-    /// not written.
+    /// at the sample times (bit-identical to [`Parameterization::sample_into`]; only the angles
+    /// and alpha's rate are written to `samples`).
     pub fn evaluate(
         &self,
         params: &[f64],
@@ -357,29 +363,29 @@ impl CostModel {
                 actual: samples.len(),
             });
         }
-        let mut sums = Sums::default();
         match (
             self.cubic_weights.as_slice(),
             self.parameterization.cubic_coefficients(params)?,
         ) {
-            (weights, Some(c)) if weights.len() == self.quadrature.len() => {
-                for (w, &quadrature) in weights.iter().zip(&self.quadrature) {
-                    let angles = [
+            (weights, Some(c)) if weights.len() == samples.len() => {
+                // A first pass of only the angles (a short loop the compiler keeps in registers),
+                // then the interpolation pass reads them back.
+                for ((angles, rates), w) in samples.iter_mut().zip(weights) {
+                    *angles = [
                         dot4(&w.values, &c[0]),
                         dot4(&w.values, &c[1]),
                         dot4(&w.values, &c[2]),
                     ];
-                    let alpha_rate = dot4(&w.rates, &c[2]);
-                    self.add_sample(&mut sums, angles, alpha_rate, quadrature);
+                    rates[2] = dot4(&w.rates, &c[2]);
                 }
             }
-            _ => {
-                self.parameterization
-                    .sample_into(params, &self.times, samples)?;
-                for ((angles, rates), &quadrature) in samples.iter().zip(&self.quadrature) {
-                    self.add_sample(&mut sums, *angles, rates[2], quadrature);
-                }
-            }
+            _ => self
+                .parameterization
+                .sample_into(params, &self.times, samples)?,
+        }
+        let mut sums = Sums::default();
+        for ((angles, rates), &quadrature) in samples.iter().zip(&self.quadrature) {
+            self.add_sample(&mut sums, *angles, rates[2], quadrature);
         }
         Ok(self.breakdown(sums.torque_cost, sums.violations, sums.measure))
     }

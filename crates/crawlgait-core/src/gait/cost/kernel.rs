@@ -3,18 +3,26 @@
 //!
 //! Same values as [`GridInterpolator::evaluate_clamped`](crate::statics::interpolate) with the
 //! trilinear method, up to rounding (the corner weights are formed once per query as products of
-//! the axis fractions instead of nested linear interpolations; the difference is a few ulps):
+//! the axis fractions instead of nested linear interpolations, and the torques are pre-scaled by
+//! the square roots of their cost weights; the difference is a few ulps):
 //!
-//! * the torques of one grid point are stored together (4 values, 32 bytes), and apart the three
-//!   indicator channels (hip height, joint-limit margin, lowest body point, padded to 4);
+//! * per cell, the 8 corners' torques are stored together (256 bytes, one contiguous read per
+//!   sample, no per-corner index arithmetic or bounds checks), scaled by `sqrt(w_i)` so the
+//!   weighted sum of squares `sum_i w_i tau_i^2` is a plain sum of squares;
 //! * the 8 corner weights are computed once per query and shared by every channel;
 //! * a cell whose 8 corners all clear every indicator threshold (by 1e-9) is marked safe: no
 //!   indicator can turn on inside it (trilinear values lie between the corners'), so only the
-//!   torques are interpolated there and the indicator channels read `+inf`. The indicators are
-//!   thus exactly those of the reference, and most cells of a feasible gait skip half the work;
-//! * a query outside the grid (or NaN) is clamped onto it, as `evaluate_clamped` does (the cost
-//!   counts the range indicators itself);
+//!   torques are interpolated there. The other Ok cells keep their 8 corners' indicator channels
+//!   (hip height, joint-limit margin, lowest body point, padded to 4) in a second per-cell table.
+//!   The indicators are thus exactly those of the reference;
+//! * the cell index is located with comparisons and the 2^52 rounding trick (no saturating float
+//!   to integer conversion); a query outside the grid (or NaN) is clamped onto it, as
+//!   `evaluate_clamped` does (the cost counts the range indicators itself);
 //! * a cell whose 8 corners are not all Ok is reported as such and nothing is interpolated.
+//!
+//! Memory: 256 bytes per cell for the torques plus 256 per non-safe Ok cell (about 2.2 MB plus
+//! up to as much again for the 20 x 18 x 24 cells of the seed's Table 1 grid); a gait touches a
+//! few dozen cells, so the working set stays in cache.
 
 use crate::statics::grid::Grid3;
 
