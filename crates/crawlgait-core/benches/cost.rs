@@ -5,7 +5,12 @@
 //! The gait is Seed12 with alpha from -30 to -88 deg (on the V-REP table no such gait is feasible
 //! in the cost model: see `tests/cost.rs`), so the runs measure the search, not a feasible optimum.
 //!
-//! Run: `cargo bench -p crawlgait-core --bench cost`.
+//! Run: `cargo bench -p crawlgait-core --bench cost` (from a worktree outside the repository's
+//! directory, point `CRAWLGAIT_SHARED` at the shared directory). On the shared, loaded machine
+//! count instructions instead of timing: `CRAWLGAIT_SHARED=... valgrind --tool=callgrind
+//! --collect-atstart=no --toggle-collect='criterion::bencher::Bencher*iter*' <bench binary>
+//! --bench cost_evaluation_101_samples --profile-time 1`, then divide the inclusive cost of
+//! `CostModel::evaluate` by its calls (about 29.5k instructions per evaluation, V-REP table).
 
 use std::hint::black_box;
 use std::path::PathBuf;
