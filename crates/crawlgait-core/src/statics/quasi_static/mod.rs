@@ -46,8 +46,10 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod active_set;
+mod certificate;
 pub mod closed_form;
 pub mod conic;
+mod reduced;
 pub mod scratch;
 pub mod settings;
 pub mod sliding;

@@ -1,0 +1,174 @@
+//! The duality-gap certificate of the working-set method ([`super::sliding`]).
+//!
+//! The result is accepted only with a bound on its distance to the exact optimum. For any
+//! multipliers `lambda` (balance) and `z_c` in the second-order cone (self-dual), weak duality
+//! gives, for a primal feasible `f` with stationarity residual
+//! `r = H f - q - A^T lambda - sum_c K_c^T z_c` (`K_c f_c = (mu n.f_c, t1.f_c, t2.f_c)`),
+//!
+//! ```text
+//! phi(f) - phi* <= gap := 1/2 r^T H^{-1} r + sum_c z_c . K_c f_c,
+//! ```
+//!
+//! (the Lagrangian is a quadratic with Hessian `H`, minimised at `f - H^{-1} r`), and strong
+//! convexity gives `1/2 ||B (f - f*)||^2 + eps/2 ||f - f*||^2 <= phi(f) - phi*`. So the weighted
+//! motor torques `sqrt(W) u` lie within `sqrt(2 gap)` (Euclidean norm) of the exact optimum's.
+//! The multipliers are read off the solution: `lambda` by least squares over the working set's
+//! stationarity rows, `z_c = 0` for a free contact, `K_c^T z_c = gamma (mu n - d)` with
+//! `gamma = max(0, g_c . (mu n - d) / (1 + mu^2))` for a sliding one (`g_c` the gradient minus
+//! `A_c^T lambda`), and for a dropped one the projection onto the cone of `K_c^{-T} g_c`. The
+//! run is accepted when the balance residual is below [`super::EQUILIBRIUM_TOLERANCE`], every
+//! contact is inside its cone to the closed form's tolerance, and
+//! `sqrt(2 gap) <= CERTIFICATE_TOLERANCE_RELATIVE * max(1, sqrt(phi))`. An infeasible problem can
+//! never pass the primal check, so infeasibility is always decided by Clarabel.
+
+use nalgebra::Vector3;
+
+use super::reduced::{Column, Problem, Reduced};
+use super::sliding::State;
+use crate::kinematics::jacobian::BASE_DOF;
+
+/// Accept the working-set result when the weighted torques (Euclidean norm of `sqrt(W) u`) are
+/// provably within this much (N m, times `max(1, sqrt(objective))`) of the exact optimum's: half
+/// the 1e-6 relative to which the paths are compared. The bound is loose: it also pays for the
+/// squeeze between two contacts on one body, which only the tiny Tikhonov term sees; measured
+/// torque differences to Clarabel are about 1e-11 N m.
+pub const CERTIFICATE_TOLERANCE_RELATIVE: f64 = 5e-7;
+
+impl Problem {
+    /// `||L^{-1} r||^2 = r^T H^{-1} r`, or infinity if `H` is not positive definite.
+    pub(super) fn inverse_quadratic(&mut self, r: &[f64]) -> f64 {
+        let m = self.m;
+        if self.factor.is_none() {
+            let mut l = self.hessian.clone();
+            for j in 0..m {
+                let mut d = l[j * m + j];
+                for k in 0..j {
+                    d -= l[j * m + k] * l[j * m + k];
+                }
+                if !(d > 0.0 && d.is_finite()) {
+                    return f64::INFINITY;
+                }
+                let d = d.sqrt();
+                l[j * m + j] = d;
+                for i in (j + 1)..m {
+                    let mut s = l[i * m + j];
+                    for k in 0..j {
+                        s -= l[i * m + k] * l[j * m + k];
+                    }
+                    l[i * m + j] = s / d;
+                }
+            }
+            self.factor = Some(l);
+        }
+        let Some(l) = &self.factor else {
+            return f64::INFINITY;
+        };
+        let mut x = r.to_vec();
+        let mut total = 0.0;
+        for i in 0..m {
+            let mut s = x[i];
+            for k in 0..i {
+                s -= l[i * m + k] * x[k];
+            }
+            x[i] = s / l[i * m + i];
+            total += x[i] * x[i];
+        }
+        total
+    }
+}
+
+/// What one contact's multiplier says, from the certificate pass.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct DualReading {
+    /// Sliding: the multiplier `gamma` of the cone (negative: the contact wants inside).
+    pub(super) gamma: f64,
+    /// Dropped: `mu ||g_t|| - g_n`, positive when the multiplier is outside the dual cone.
+    pub(super) violation: f64,
+    /// Size of the gradient terms, for relative tolerances.
+    pub(super) scale: f64,
+    /// Dropped: the slip direction of the cone ray along which the objective falls fastest,
+    /// `-g_t / ||g_t||` (zero when `g_t = 0`).
+    pub(super) descent: Vector3<f64>,
+}
+
+/// The duality-gap bound of `f` (see the module documentation) and each contact's reading.
+pub(super) fn certificate(
+    problem: &mut Problem,
+    columns: &[Column],
+    reduced: &Reduced,
+    states: &[State],
+    directions: &[Vector3<f64>],
+    f: &[f64],
+) -> (f64, Vec<DualReading>) {
+    let m = problem.m;
+    let mu = problem.mu;
+    // Gradient H f - q.
+    let mut gradient = vec![0.0; m];
+    for i in 0..m {
+        let row = &problem.hessian[i * m..(i + 1) * m];
+        gradient[i] = row.iter().zip(f).map(|(h, x)| h * x).sum::<f64>() - problem.linear[i];
+    }
+    let mut reduced_gradient: Vec<f64> = columns
+        .iter()
+        .map(|col| {
+            let c3 = 3 * col.contact;
+            col.u.x * gradient[c3] + col.u.y * gradient[c3 + 1] + col.u.z * gradient[c3 + 2]
+        })
+        .collect();
+    debug_assert_eq!(reduced_gradient.len(), reduced.k);
+    let lambda = reduced.multiplier(&mut reduced_gradient);
+    let mut residual = vec![0.0; m];
+    let mut complementarity = 0.0;
+    let mut readings = vec![DualReading::default(); states.len()];
+    for (c, state) in states.iter().enumerate() {
+        let mut g = Vector3::zeros();
+        let mut scale = 0.0f64;
+        for l in 0..3 {
+            let k = 3 * c + l;
+            let pushed: f64 = (0..BASE_DOF)
+                .map(|i| problem.balance[i * m + k] * lambda[i])
+                .sum();
+            g[l] = gradient[k] - pushed;
+            scale = scale.max(gradient[k].abs()).max(pushed.abs());
+        }
+        readings[c].scale = scale;
+        let n = problem.normals[c];
+        let dual_force = match state {
+            State::Free => Vector3::zeros(),
+            State::Sliding => {
+                let ray = mu * n - directions[c];
+                let gamma = g.dot(&ray) / (1.0 + mu * mu);
+                readings[c].gamma = gamma;
+                gamma.max(0.0) * ray
+            }
+            State::Dropped => {
+                let (t1, t2) = problem.tangents[c];
+                let (z0, z1, z2) = (g.dot(&n) / mu, g.dot(&t1), g.dot(&t2));
+                let zt = z1.hypot(z2);
+                readings[c].violation = mu * zt - mu * z0;
+                let gt = g - g.dot(&n) * n;
+                let size = gt.norm();
+                if size > 0.0 {
+                    readings[c].descent = -gt / size;
+                }
+                // Projection of z onto the second-order cone.
+                let (p0, p1, p2) = if zt <= z0 {
+                    (z0, z1, z2)
+                } else if zt <= -z0 {
+                    (0.0, 0.0, 0.0)
+                } else {
+                    let a = 0.5 * (z0 + zt);
+                    (a, a * z1 / zt, a * z2 / zt)
+                };
+                mu * p0 * n + p1 * t1 + p2 * t2
+            }
+        };
+        let fc = Vector3::new(f[3 * c], f[3 * c + 1], f[3 * c + 2]);
+        complementarity += dual_force.dot(&fc).abs();
+        for l in 0..3 {
+            residual[3 * c + l] = g[l] - dual_force[l];
+        }
+    }
+    let gap = 0.5 * problem.inverse_quadratic(&residual) + complementarity;
+    (gap, readings)
+}
