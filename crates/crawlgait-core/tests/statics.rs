@@ -1000,3 +1000,142 @@ fn active_set_equals_conic_on_table1_crawl_poses() {
         "{active_set} of {reachable} on the active-set path"
     );
 }
+
+/// Warm-started working sets along Table 1 rows (each pose from its predecessor's working set,
+/// as the table builder does): every pose agrees with the forced conic solution (same status,
+/// torques within 1e-6 of the weight-scaled torque norm, balance below 1e-9, forces in their
+/// cones) and with the cold solve (torques within the same tolerance), and the warm start
+/// really saves reduced solves.
+#[test]
+fn warm_started_rows_match_clarabel_and_the_cold_solve() {
+    use crawlgait_core::kinematics::crawl_model::CrawlModel;
+    use crawlgait_core::kinematics::crawl_pose::{
+        closed_chain_configuration, closed_chain_contacts,
+    };
+    use crawlgait_core::statics::grid::Grid3;
+    use crawlgait_core::statics::quasi_static::{
+        StaticsScratch, WarmStart, solve_quasi_static_warm,
+    };
+    let (crawl, _) = CrawlModel::nao().unwrap();
+    let grid = Grid3::table1();
+    let settings = StaticsSettings::new(&crawl.robot);
+    let mut conic_settings = settings.clone();
+    conic_settings.method = StaticsMethod::Conic;
+    let mut ws = crawl.workspace();
+    let mut q = vec![0.0; crawl.robot.nq()];
+    let mut points = Vec::new();
+    let (mut warm_solves, mut cold_solves, mut compared) = (0, 0, 0);
+    // Rows (theta3, theta4) spread over the grid; every pose of each row in order.
+    for row in [0, 57, 123, 200, 288, 398] {
+        let mut warm = WarmStart::new();
+        let n = 8;
+        let mut scratch = StaticsScratch::new(&crawl.robot, n);
+        let mut sol = StaticsSolution::empty(&crawl.robot, n);
+        for index in row * grid.alpha.count..(row + 1) * grid.alpha.count {
+            if closed_chain_configuration(&crawl, &mut ws, grid.point(index), 0.0, &mut q).is_err()
+            {
+                warm.clear();
+                continue;
+            }
+            center_of_mass(&crawl.robot, &mut ws);
+            closed_chain_contacts(&crawl, &ws, &mut points);
+            let contacts: Vec<Contact> = points
+                .iter()
+                .map(|p| Contact {
+                    name: p.name.clone(),
+                    body: p.body,
+                    point: p.world,
+                    normal: up(),
+                })
+                .collect();
+            solve_quasi_static_warm(
+                &crawl.robot,
+                &ws,
+                &contacts,
+                &settings,
+                &mut scratch,
+                &mut sol,
+                &mut warm,
+            )
+            .unwrap();
+            let cold = solve(&crawl.robot, &ws, &contacts, &settings);
+            let conic = solve(&crawl.robot, &ws, &contacts, &conic_settings);
+            let label = format!("pose {index} ({})", sol.solver);
+            assert_eq!(sol.status, conic.status, "{label}");
+            assert_eq!(sol.status, cold.status, "{label}");
+            if sol.status != StaticsStatus::Optimal {
+                continue;
+            }
+            assert!(sol.equilibrium_residual < 1e-9, "{label}");
+            check_definition(&crawl.robot, &ws, &contacts, &settings, &sol);
+            assert_within_cones(&contacts, &sol, settings.friction_coefficient, 1e-6);
+            let scale = 1e-6 * conic.objective.sqrt().max(1.0);
+            for (j, ((a, b), c)) in sol
+                .joint_torques_nm
+                .iter()
+                .zip(&conic.joint_torques_nm)
+                .zip(&cold.joint_torques_nm)
+                .enumerate()
+            {
+                let name = &crawl.robot.joints()[j].name;
+                assert!(
+                    (a - b).abs() < scale,
+                    "{label} {name}: warm {a} vs conic {b}"
+                );
+                assert!(
+                    (a - c).abs() < scale,
+                    "{label} {name}: warm {a} vs cold {c}"
+                );
+            }
+            assert!(
+                sol.objective <= conic.objective * (1.0 + 1e-10),
+                "{label}: {} vs {}",
+                sol.objective,
+                conic.objective
+            );
+            warm_solves += sol.working_set_solves;
+            cold_solves += cold.working_set_solves;
+            compared += 1;
+        }
+    }
+    eprintln!("{compared} poses: {warm_solves} reduced solves warm, {cold_solves} cold");
+    assert!(compared > 100);
+    assert!(warm_solves < cold_solves);
+}
+
+/// The table does not depend on the number of threads (rows are warm-started in order, each
+/// from a cleared start), bit for bit.
+#[test]
+fn table_is_independent_of_the_thread_count() {
+    use crawlgait_core::kinematics::crawl_model::CrawlModel;
+    use crawlgait_core::statics::grid::{Grid3, GridAxis};
+    use crawlgait_core::statics::table_builder::build_torque_table;
+    let (crawl, _) = CrawlModel::nao().unwrap();
+    let step = 2.5f64.to_radians();
+    let grid = Grid3::new(
+        GridAxis::new("theta3", 5f64.to_radians(), 4.0 * step, 3).unwrap(),
+        GridAxis::new("theta4", -20f64.to_radians(), 3.0 * step, 3).unwrap(),
+        GridAxis::new("alpha", -90f64.to_radians(), step, 25).unwrap(),
+    );
+    let settings = StaticsSettings::new(&crawl.robot);
+    let build = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| build_torque_table(&crawl, &grid, &settings, &|_| {}).unwrap())
+    };
+    let (one, two) = (build(1), build(2));
+    assert_eq!(one.poses.len(), grid.len());
+    for (a, b) in one.poses.iter().zip(&two.poses) {
+        assert_eq!(a.status, b.status);
+        for (x, y) in a.torques_nm.iter().zip(&b.torques_nm) {
+            assert_eq!(x.to_bits(), y.to_bits());
+        }
+        for (x, y) in a.contact_forces_n.iter().zip(&b.contact_forces_n) {
+            for (u, v) in x.iter().zip(y) {
+                assert_eq!(u.to_bits(), v.to_bits());
+            }
+        }
+    }
+}

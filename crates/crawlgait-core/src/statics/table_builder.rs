@@ -5,7 +5,10 @@
 //! torques of [`crate::statics::quasi_static`]: the contact forces that minimise the weighted
 //! squared motor torques within the friction cones. This replaces the seed's simulator settle
 //! (0.5-1 s per pose in V-REP) and its arbitrary choice among the statically indeterminate
-//! answers. Poses are solved in parallel (rayon); the result does not depend on the thread count.
+//! answers. Rows of poses along alpha are solved in parallel (rayon), each row in order: a pose
+//! starts its working-set method from its predecessor's working set (see
+//! [`crate::statics::quasi_static::WarmStart`]), cleared at the start of each row, so the result
+//! does not depend on the thread count or the scheduling.
 
 use nalgebra::{Unit, Vector3};
 use rayon::prelude::*;
@@ -17,8 +20,8 @@ use crate::kinematics::crawl_pose::{
 };
 use crate::statics::grid::Grid3;
 use crate::statics::quasi_static::{
-    Contact, StaticsScratch, StaticsSettings, StaticsSolution, StaticsStatus,
-    solve_quasi_static_into,
+    Contact, StaticsScratch, StaticsSettings, StaticsSolution, StaticsStatus, WarmStart,
+    solve_quasi_static_warm,
 };
 use crate::statics::table::{PoseRecord, PoseStatus, TorqueTable};
 use crate::{Error, Result};
@@ -46,6 +49,8 @@ struct PoseScratch {
     q: Vec<f64>,
     contact_points: Vec<crate::kinematics::crawl_pose::ContactPoint>,
     contacts: Vec<Contact>,
+    /// The previous pose's working set along the current row.
+    warm: WarmStart,
 }
 
 impl PoseScratch {
@@ -57,6 +62,7 @@ impl PoseScratch {
             q: vec![0.0; model.robot.nq()],
             contact_points: Vec::with_capacity(n_contacts),
             contacts: Vec::with_capacity(n_contacts),
+            warm: WarmStart::new(),
         }
     }
 }
@@ -92,6 +98,7 @@ fn solve_point(
     let nq = model.robot.nq();
     match closed_chain_configuration(model, &mut s.workspace, parameters, 0.0, &mut s.q) {
         Err(Error::Unreachable { .. }) | Err(Error::BelowFloor { .. }) => {
+            s.warm.clear();
             return Ok(PoseRecord::unknown(
                 PoseStatus::Unreachable,
                 actuated.len(),
@@ -114,13 +121,14 @@ fn solve_point(
             normal: up,
         });
     }
-    solve_quasi_static_into(
+    solve_quasi_static_warm(
         &model.robot,
         &s.workspace,
         &s.contacts,
         settings,
         &mut s.statics,
         &mut s.solution,
+        &mut s.warm,
     )?;
     let status = match s.solution.status {
         StaticsStatus::Optimal => PoseStatus::Ok,
@@ -167,20 +175,30 @@ pub fn build_torque_table(
         .collect();
     let n_contacts = contact_count(model);
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let poses: Result<Vec<PoseRecord>> = (0..grid.len())
+    // One row: the poses along alpha at fixed (theta3, theta4), in order, warm-started.
+    let row_length = grid.alpha.count.max(1);
+    let rows = grid.len() / row_length;
+    let poses: Result<Vec<Vec<PoseRecord>>> = (0..rows)
         .into_par_iter()
         .map_init(
             || PoseScratch::new(model, n_contacts),
-            |scratch, index| {
-                let record = solve_point(model, settings, &actuated, grid.point(index), scratch);
-                let finished = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if finished % 256 == 0 || finished == grid.len() {
+            |scratch, row| {
+                scratch.warm.clear();
+                let records = (row * row_length..(row + 1) * row_length)
+                    .map(|index| {
+                        solve_point(model, settings, &actuated, grid.point(index), scratch)
+                    })
+                    .collect::<Result<Vec<_>>>();
+                let before = done.fetch_add(row_length, std::sync::atomic::Ordering::Relaxed);
+                let finished = before + row_length;
+                if finished / 256 != before / 256 || finished == grid.len() {
                     progress(finished);
                 }
-                record
+                records
             },
         )
         .collect();
+    let poses: Vec<PoseRecord> = poses?.into_iter().flatten().collect();
     let table = TorqueTable::new(
         *grid,
         QUASI_STATIC_SOURCE.to_string(),
@@ -192,7 +210,7 @@ pub fn build_torque_table(
             .map(|j| j.name.clone())
             .collect(),
         contact_names(model),
-        poses?,
+        poses,
     )?;
     Ok(table)
 }

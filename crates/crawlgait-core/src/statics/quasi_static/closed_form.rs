@@ -274,14 +274,25 @@ fn build_hessian_of(
 ) -> f64 {
     map.tr_mul_to(map, hessian);
     let m = hessian.nrows();
-    let trace = unprojected.norm_squared();
-    let eps = if trace > 0.0 && m > 0 {
-        relative * trace / m as f64
-    } else {
-        relative
-    };
+    let eps = regularization_of(unprojected, relative);
     for i in 0..m {
         hessian[(i, i)] += eps;
     }
     eps
+}
+
+/// The absolute Tikhonov weight `eps = relative * ||B||_F^2 / 3n` of the closed form (`relative`
+/// when `B` is zero), as [`solve_closed_form`] stores it in `scratch.regularization`.
+pub(crate) fn regularization_weight(scratch: &StaticsScratch, relative: f64) -> f64 {
+    regularization_of(&scratch.weighted_map, relative)
+}
+
+fn regularization_of(weighted_map: &DMatrix<f64>, relative: f64) -> f64 {
+    let m = weighted_map.ncols();
+    let trace = weighted_map.norm_squared();
+    if trace > 0.0 && m > 0 {
+        relative * trace / m as f64
+    } else {
+        relative
+    }
 }

@@ -57,7 +57,8 @@ pub mod solve;
 
 pub use scratch::StaticsScratch;
 pub use settings::{StaticsMethod, StaticsSettings, default_joint_weights};
-pub use solve::{solve_quasi_static, solve_quasi_static_into};
+pub use sliding::WarmStart;
+pub use solve::{solve_quasi_static, solve_quasi_static_into, solve_quasi_static_warm};
 
 use nalgebra::{Point3, Unit, Vector3};
 
@@ -141,6 +142,9 @@ pub struct StaticsSolution {
     /// `"closed-form"` (no bound active), `"active-set"` (the working set of lifting and
     /// sliding contacts of [`sliding`], certified optimal) or `"clarabel"`.
     pub solver: &'static str,
+    /// Reduced solves the working-set method ([`sliding`]) spent on this pose (0 when it did not
+    /// run), whether or not it certified the answer: a measure of the work, for benchmarks.
+    pub working_set_solves: usize,
 }
 
 impl StaticsSolution {
@@ -155,6 +159,7 @@ impl StaticsSolution {
             objective: f64::INFINITY,
             bounds_active: false,
             solver: "closed-form",
+            working_set_solves: 0,
         }
     }
 }

@@ -70,45 +70,124 @@ fn force(f: &[f64], c: usize) -> Vector3<f64> {
 /// (the ray `n + mu d`). A Newton step on the slip directions (the tangent-plane problem with
 /// the cone's curvature) proposes new directions; a backtracking search on the rotation keeps
 /// the objective decreasing.
+///
+/// With `start` holding a working set (of `contacts.len()` contacts), the run starts from it
+/// instead of the closed-form forces (which then need not be computed). `record`, if given,
+/// receives the final working set of a certified run and is cleared by a failed one. `solves`
+/// counts the reduced solves (certified or not).
 pub(crate) fn solve_working_set(
     contacts: &[Contact],
     mu: f64,
     tolerance: f64,
     scratch: &mut StaticsScratch,
+    start: Option<&WarmStart>,
+    record: Option<&mut WarmStart>,
+    solves: &mut usize,
 ) -> Option<usize> {
     let n = contacts.len();
     if n == 0 {
         return None;
     }
     let mut problem = Problem::new(contacts, mu, scratch);
-    let mut states = vec![State::Free; n];
-    let mut directions = vec![Vector3::zeros(); n];
-    let mut slip = vec![1.0f64; n];
-    let f0: Vec<f64> = scratch.forces.as_slice().to_vec();
-    for c in 0..n {
-        classify(
-            &problem,
-            c,
-            &force(&f0, c),
-            tolerance,
-            &mut states,
-            &mut directions,
-            &mut slip,
-        );
+    let mut set = WarmStart::new();
+    match start.filter(|w| w.fits(n)) {
+        Some(warm) => set.clone_from(warm),
+        None => {
+            set.set_all_free(n);
+            let f0: Vec<f64> = scratch.forces.as_slice().to_vec();
+            for c in 0..n {
+                classify(
+                    &problem,
+                    c,
+                    &force(&f0, c),
+                    tolerance,
+                    &mut set.states,
+                    &mut set.directions,
+                    &mut set.slip,
+                );
+            }
+        }
     }
+    let outcome = iterate(contacts, tolerance, scratch, &mut problem, &mut set, solves);
+    if let Some(record) = record {
+        match outcome {
+            Some(_) => *record = set,
+            None => record.clear(),
+        }
+    }
+    outcome
+}
+
+/// A working set (each contact's state, slip direction and slip size) carried from one pose to
+/// the next by [`super::solve_quasi_static_warm`]: neighbouring poses of a grid mostly share
+/// their lifting and sliding contacts, and their slip directions differ little, so the
+/// working-set method starts close to its answer. Empty (no start) after [`WarmStart::new`],
+/// [`WarmStart::clear`] and a pose that needed Clarabel.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WarmStart {
+    states: Vec<State>,
+    directions: Vec<Vector3<f64>>,
+    slip: Vec<f64>,
+}
+
+impl WarmStart {
+    /// No start: the next solve begins from the closed form.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Forgets the working set (e.g. at the start of a grid row, so that a row's results do not
+    /// depend on which row a thread solved before).
+    pub fn clear(&mut self) {
+        self.states.clear();
+        self.directions.clear();
+        self.slip.clear();
+    }
+
+    /// Every one of `n` contacts free (the closed form's answer).
+    pub(crate) fn set_all_free(&mut self, n: usize) {
+        self.states.clear();
+        self.states.resize(n, State::Free);
+        self.directions.clear();
+        self.directions.resize(n, Vector3::zeros());
+        self.slip.clear();
+        self.slip.resize(n, 1.0);
+    }
+
+    /// Whether it holds a working set of `n` contacts.
+    pub fn fits(&self, n: usize) -> bool {
+        n > 0 && self.states.len() == n && self.directions.len() == n && self.slip.len() == n
+    }
+}
+
+/// The working-set iteration from `states`, `directions` and `slip` (see [`solve_working_set`]).
+fn iterate(
+    contacts: &[Contact],
+    tolerance: f64,
+    scratch: &mut StaticsScratch,
+    problem: &mut Problem,
+    set: &mut WarmStart,
+    solves: &mut usize,
+) -> Option<usize> {
+    let WarmStart {
+        states,
+        directions,
+        slip,
+    } = set;
+    let n = contacts.len();
+    let mu = problem.mu;
     let hessian_scale = (0..problem.m)
         .map(|i| problem.hessian[i * problem.m + i])
         .fold(0.0f64, f64::max);
-    let mut solves = 0;
     let mut current: Option<(Vec<f64>, Reduced, Vec<Column>, f64)> = None;
-    while solves < MAX_WORKING_SET_SOLVES {
+    while *solves < MAX_WORKING_SET_SOLVES {
         let (f, reduced, columns, objective) = match current.take() {
             Some(iterate) => iterate,
             None => {
-                let columns = basis(&problem, &states, &directions, None, &slip, hessian_scale);
-                solves += 1;
-                let (f, reduced) = solve_reduced(&mut problem, &columns)?;
-                let objective = objective_of(&problem, &f);
+                let columns = basis(problem, states, directions, None, slip, hessian_scale);
+                *solves += 1;
+                let (f, reduced) = solve_reduced(problem, &columns)?;
+                let objective = objective_of(problem, &f);
                 (f, reduced, columns, objective)
             }
         };
@@ -126,15 +205,7 @@ pub(crate) fn solve_working_set(
             } else if states[c] == State::Free {
                 let tangential = (fc - normal * problem.normals[c]).norm();
                 if tangential > mu * normal + tolerance {
-                    classify(
-                        &problem,
-                        c,
-                        &fc,
-                        tolerance,
-                        &mut states,
-                        &mut directions,
-                        &mut slip,
-                    );
+                    classify(problem, c, &fc, tolerance, states, directions, slip);
                     changed = true;
                 }
             }
@@ -142,14 +213,13 @@ pub(crate) fn solve_working_set(
         if changed {
             continue;
         }
-        let (gap, readings) =
-            certificate(&mut problem, &columns, &reduced, &states, &directions, &f);
+        let (gap, readings) = certificate(problem, &columns, &reduced, states, directions, &f);
         let certified = gap.is_finite()
             && (2.0 * gap.max(0.0)).sqrt()
                 <= CERTIFICATE_TOLERANCE_RELATIVE * objective.max(1.0).sqrt();
-        if certified && primal_feasible(&problem, contacts, &f, tolerance, scratch) {
+        if certified && primal_feasible(problem, contacts, &f, tolerance, scratch) {
             scratch.forces.as_mut_slice().copy_from_slice(&f);
-            return Some(solves);
+            return Some(*solves);
         }
         // Dual step: free the sliding contact whose cone pushes outward most, or add back the
         // dropped contact whose multiplier is most outside the dual cone.
@@ -186,15 +256,15 @@ pub(crate) fn solve_working_set(
         // curvature gamma / ||f_t||.
         let gammas: Vec<f64> = readings.iter().map(|r| r.gamma.max(0.0)).collect();
         let plane = basis(
-            &problem,
-            &states,
-            &directions,
+            problem,
+            states,
+            directions,
             Some(&gammas),
-            &slip,
+            slip,
             hessian_scale,
         );
-        solves += 1;
-        let (proposal, _) = solve_reduced(&mut problem, &plane)?;
+        *solves += 1;
+        let (proposal, _) = solve_reduced(problem, &plane)?;
         let proposed: Vec<Vector3<f64>> = (0..n)
             .map(|c| {
                 if states[c] != State::Sliding {
@@ -214,7 +284,7 @@ pub(crate) fn solve_working_set(
         // Backtracking on the rotation: accept the first step that lowers the objective.
         let mut step = 1.0;
         let mut accepted = false;
-        while step > 1e-3 && solves < MAX_WORKING_SET_SOLVES {
+        while step > 1e-3 && *solves < MAX_WORKING_SET_SOLVES {
             let trial: Vec<Vector3<f64>> = (0..n)
                 .map(|c| {
                     if states[c] != State::Sliding {
@@ -229,12 +299,12 @@ pub(crate) fn solve_working_set(
                     }
                 })
                 .collect();
-            let columns = basis(&problem, &states, &trial, None, &slip, hessian_scale);
-            solves += 1;
-            if let Some((f_trial, reduced_trial)) = solve_reduced(&mut problem, &columns) {
-                let objective_trial = objective_of(&problem, &f_trial);
+            let columns = basis(problem, states, &trial, None, slip, hessian_scale);
+            *solves += 1;
+            if let Some((f_trial, reduced_trial)) = solve_reduced(problem, &columns) {
+                let objective_trial = objective_of(problem, &f_trial);
                 if objective_trial <= objective + 1e-15 * objective.abs().max(1.0) {
-                    directions = trial;
+                    *directions = trial;
                     for c in 0..n {
                         if states[c] == State::Sliding {
                             let fc = force(&f_trial, c);

@@ -3,9 +3,9 @@
 
 use nalgebra::Vector3;
 
-use super::closed_form::{assemble, balance_residual, solve_closed_form};
+use super::closed_form::{assemble, balance_residual, regularization_weight, solve_closed_form};
 use super::conic::{ConicOutcome, solve_conic, tangent_basis};
-use super::sliding::solve_working_set;
+use super::sliding::{WarmStart, solve_working_set};
 use super::{
     ACTIVE_BOUND_RELATIVE, CONE_TOLERANCE_RELATIVE, CONIC_CONE_TOLERANCE_RELATIVE, Contact,
     EQUILIBRIUM_TOLERANCE, StaticsMethod, StaticsScratch, StaticsSettings, StaticsSolution,
@@ -42,6 +42,46 @@ pub fn solve_quasi_static_into(
     scratch: &mut StaticsScratch,
     out: &mut StaticsSolution,
 ) -> Result<()> {
+    solve_with(model, workspace, contacts, settings, scratch, out, None)
+}
+
+/// As [`solve_quasi_static_into`], starting the working-set method from `warm` (the working set
+/// of a neighbouring pose, see [`WarmStart`]) and leaving this pose's working set there (or
+/// clearing it when the pose needed Clarabel). The answer is certified to the same tolerance
+/// as without a start, but its last bits depend on the start: for reproducible results feed
+/// the poses in a fixed order from a fixed start (e.g. [`WarmStart::clear`] at each grid row).
+/// With a start, the closed form is skipped (it is computed only if the working set fails,
+/// for the Clarabel fallback and its diagnosis), so a pose whose bounds are all inactive
+/// reports `"active-set"` with `bounds_active` false instead of `"closed-form"`.
+pub fn solve_quasi_static_warm(
+    model: &RobotModel,
+    workspace: &Workspace,
+    contacts: &[Contact],
+    settings: &StaticsSettings,
+    scratch: &mut StaticsScratch,
+    out: &mut StaticsSolution,
+    warm: &mut WarmStart,
+) -> Result<()> {
+    solve_with(
+        model,
+        workspace,
+        contacts,
+        settings,
+        scratch,
+        out,
+        Some(warm),
+    )
+}
+
+fn solve_with(
+    model: &RobotModel,
+    workspace: &Workspace,
+    contacts: &[Contact],
+    settings: &StaticsSettings,
+    scratch: &mut StaticsScratch,
+    out: &mut StaticsSolution,
+    mut warm: Option<&mut WarmStart>,
+) -> Result<()> {
     settings.validate(model)?;
     check_contacts(model, contacts)?;
     if workspace.body_placements.len() != model.bodies().len()
@@ -54,6 +94,7 @@ pub fn solve_quasi_static_into(
         });
     }
     scratch.fit(model, contacts.len());
+    out.working_set_solves = 0;
     let nq = model.nq();
     out.joint_torques_nm.resize(nq, 0.0);
     out.joint_torques_unfolded_nm.resize(nq, 0.0);
@@ -71,6 +112,36 @@ pub fn solve_quasi_static_into(
     let weight = workspace.subtree_masses[0] * settings.gravity.norm();
     let tolerance = CONE_TOLERANCE_RELATIVE * weight.max(f64::MIN_POSITIVE);
     let mu = settings.friction_coefficient;
+    let automatic = settings.method == StaticsMethod::Automatic;
+
+    // A neighbour's working set: the closed form is not needed if it certifies.
+    let start = warm
+        .as_deref()
+        .filter(|w| automatic && w.fits(contacts.len()))
+        .cloned();
+    if let Some(start) = &start {
+        scratch.regularization = regularization_weight(scratch, settings.force_regularization);
+        if solve_working_set(
+            contacts,
+            mu,
+            tolerance,
+            scratch,
+            Some(start),
+            warm.as_deref_mut(),
+            &mut out.working_set_solves,
+        )
+        .is_some()
+        {
+            finish(model, settings, scratch, out);
+            if out.equilibrium_residual < EQUILIBRIUM_TOLERANCE {
+                out.status = StaticsStatus::Optimal;
+                out.solver = "active-set";
+                out.bounds_active =
+                    min_cone_slack(contacts, mu, scratch) <= ACTIVE_BOUND_RELATIVE * weight;
+                return Ok(());
+            }
+        }
+    }
 
     let closed_form_ok = solve_closed_form(scratch, settings.force_regularization);
     if !closed_form_ok {
@@ -89,16 +160,28 @@ pub fn solve_quasi_static_into(
         };
         return Ok(());
     }
-    if closed_form_ok && within_bounds && balanced && settings.method == StaticsMethod::Automatic {
+    if closed_form_ok && within_bounds && balanced && automatic {
         out.status = StaticsStatus::Optimal;
+        if let Some(warm) = warm.as_deref_mut() {
+            warm.set_all_free(contacts.len());
+        }
         return Ok(());
     }
 
     // Contacts that lift off or slide: the exact working-set method (see `sliding`).
     if closed_form_ok
         && balanced
-        && settings.method == StaticsMethod::Automatic
-        && solve_working_set(contacts, mu, tolerance, scratch).is_some()
+        && automatic
+        && solve_working_set(
+            contacts,
+            mu,
+            tolerance,
+            scratch,
+            None,
+            warm.as_deref_mut(),
+            &mut out.working_set_solves,
+        )
+        .is_some()
     {
         finish(model, settings, scratch, out);
         out.status = StaticsStatus::Optimal;
@@ -109,6 +192,9 @@ pub fn solve_quasi_static_into(
 
     // The closed-form forces stay in `out` for diagnosis unless the conic solve succeeds.
     out.solver = "clarabel";
+    if let Some(warm) = warm {
+        warm.clear();
+    }
     let outcome = solve_conic(
         contacts,
         mu,
