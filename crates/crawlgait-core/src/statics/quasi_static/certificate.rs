@@ -23,7 +23,7 @@
 
 use nalgebra::Vector3;
 
-use super::reduced::{Column, Problem, Reduced};
+use super::reduced::{Column, Problem, Reduced, dot};
 use super::sliding::State;
 use crate::kinematics::jacobian::BASE_DOF;
 
@@ -38,43 +38,44 @@ impl Problem {
     /// `||L^{-1} r||^2 = r^T H^{-1} r`, or infinity if `H` is not positive definite.
     pub(super) fn inverse_quadratic(&mut self, r: &[f64]) -> f64 {
         let m = self.m;
-        if self.factor.is_none() {
-            let mut l = self.hessian.clone();
-            for j in 0..m {
-                let mut d = l[j * m + j];
-                for k in 0..j {
-                    d -= l[j * m + k] * l[j * m + k];
-                }
-                if !(d > 0.0 && d.is_finite()) {
-                    return f64::INFINITY;
-                }
-                let d = d.sqrt();
-                l[j * m + j] = d;
-                for i in (j + 1)..m {
-                    let mut s = l[i * m + j];
-                    for k in 0..j {
-                        s -= l[i * m + k] * l[j * m + k];
-                    }
-                    l[i * m + j] = s / d;
-                }
-            }
-            self.factor = Some(l);
+        if self.factored.is_none() {
+            self.factored = Some(cholesky_rows(&self.hessian, &mut self.factor, m));
         }
-        let Some(l) = &self.factor else {
+        if self.factored != Some(true) {
             return f64::INFINITY;
-        };
-        let mut x = r.to_vec();
+        }
+        let l = &self.factor;
+        let x = &mut self.work.p[..m];
+        x.copy_from_slice(r);
         let mut total = 0.0;
         for i in 0..m {
-            let mut s = x[i];
-            for k in 0..i {
-                s -= l[i * m + k] * x[k];
-            }
+            let s = x[i] - dot(&l[i * m..i * m + i], &x[..i]);
             x[i] = s / l[i * m + i];
             total += x[i] * x[i];
         }
         total
     }
+}
+
+/// Lower Cholesky factor of the row-major `m x m` matrix `h` into `l` (its lower triangle);
+/// false if a pivot is not positive and finite.
+fn cholesky_rows(h: &[f64], l: &mut [f64], m: usize) -> bool {
+    l[..m * m].copy_from_slice(&h[..m * m]);
+    for j in 0..m {
+        let row_j = &mut l[j * m..(j + 1) * m];
+        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        row_j[j] = d;
+        for i in (j + 1)..m {
+            let (upper, lower) = l.split_at_mut(i * m);
+            let s = lower[j] - dot(&lower[..j], &upper[j * m..j * m + j]);
+            lower[j] = s / d;
+        }
+    }
+    true
 }
 
 /// What one contact's multiplier says, from the certificate pass.

@@ -7,8 +7,10 @@ use super::conic::tangent_basis;
 use super::{Contact, StaticsScratch};
 use crate::kinematics::jacobian::BASE_DOF;
 
-/// The problem data of one pose, dense and row major (`m = 3 n`).
-pub(super) struct Problem {
+/// The problem data of one pose, dense and row major (`m = 3 n`). Kept in [`StaticsScratch`]
+/// and refilled per pose, so that its buffers are allocated once per thread.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Problem {
     pub(super) m: usize,
     pub(super) mu: f64,
     /// `H = B^T B + eps I`, m x m.
@@ -24,57 +26,61 @@ pub(super) struct Problem {
     pub(super) normals: Vec<Vector3<f64>>,
     pub(super) tangents: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Lower Cholesky factor of `H` (row major), computed on the first certificate.
-    pub(super) factor: Option<Vec<f64>>,
+    pub(super) factor: Vec<f64>,
+    /// Whether `factor` holds this pose's factor (`Some(false)`: `H` is not positive definite).
+    pub(super) factored: Option<bool>,
     /// Buffers of [`solve_reduced`], reused across the solves of one pose.
     pub(super) work: ReducedWork,
 }
 
 impl Problem {
-    pub(super) fn new(contacts: &[Contact], mu: f64, scratch: &StaticsScratch) -> Self {
+    /// Fills the problem of `contacts` from the assembled `scratch` (its own buffers resized if
+    /// the size changed).
+    pub(super) fn fill(&mut self, contacts: &[Contact], mu: f64, scratch: &StaticsScratch) {
         let m = 3 * contacts.len();
         let nq = scratch.nq;
-        let b = &scratch.weighted_map;
-        let eps = scratch.regularization;
-        let mut hessian = vec![0.0; m * m];
-        for i in 0..m {
-            let bi = b.column(i);
-            for j in 0..=i {
-                let v = bi.dot(&b.column(j));
-                hessian[i * m + j] = v;
-                hessian[j * m + i] = v;
-            }
-            hessian[i * m + i] += eps;
+        if self.m != m || self.hessian.len() != m * m {
+            *self = Self {
+                m,
+                hessian: vec![0.0; m * m],
+                linear: vec![0.0; m],
+                balance: vec![0.0; BASE_DOF * m],
+                factor: vec![0.0; m * m],
+                work: ReducedWork::new(m),
+                ..Self::default()
+            };
         }
-        let linear = (0..m)
-            .map(|k| {
-                (0..nq)
-                    .map(|j| b[(j, k)] * scratch.weighted_gravity[j])
-                    .sum()
-            })
-            .collect();
-        let mut balance = vec![0.0; BASE_DOF * m];
+        self.mu = mu;
+        self.factored = None;
+        let eps = scratch.regularization;
+        // B is column major: column k (the torques of force component k) is contiguous.
+        let b = scratch.weighted_map.as_slice();
+        let column = |k: usize| &b[k * nq..(k + 1) * nq];
+        for i in 0..m {
+            let bi = column(i);
+            for j in 0..=i {
+                let v = dot(bi, column(j));
+                self.hessian[i * m + j] = v;
+                self.hessian[j * m + i] = v;
+            }
+            self.hessian[i * m + i] += eps;
+            self.linear[i] = dot(bi, scratch.weighted_gravity.as_slice());
+        }
         for i in 0..BASE_DOF {
             for k in 0..m {
-                balance[i * m + k] = scratch.balance[(i, k)];
+                self.balance[i * m + k] = scratch.balance[(i, k)];
             }
         }
-        let mut rhs = [0.0; BASE_DOF];
-        for (i, r) in rhs.iter_mut().enumerate() {
+        for (i, r) in self.rhs.iter_mut().enumerate() {
             *r = scratch.gravity[i];
         }
-        Self {
-            m,
-            mu,
-            hessian,
-            linear,
-            balance,
-            rhs,
-            constant: scratch.weighted_gravity.norm_squared(),
-            normals: contacts.iter().map(|c| c.normal.into_inner()).collect(),
-            tangents: contacts.iter().map(|c| tangent_basis(&c.normal)).collect(),
-            factor: None,
-            work: ReducedWork::new(m),
-        }
+        self.constant = scratch.weighted_gravity.norm_squared();
+        self.normals.clear();
+        self.normals
+            .extend(contacts.iter().map(|c| c.normal.into_inner()));
+        self.tangents.clear();
+        self.tangents
+            .extend(contacts.iter().map(|c| tangent_basis(&c.normal)));
     }
 }
 
@@ -142,7 +148,7 @@ fn reflect(v: &[f64], beta: f64, start: usize, x: &mut [f64]) {
 }
 
 #[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
@@ -156,7 +162,7 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
 
 /// Buffers of [`solve_reduced`] for up to `m` columns (no allocation inside a solve but the
 /// returned forces and factorisation).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub(super) struct ReducedWork {
     /// `T = H P`, m x k row major.
     t: Vec<f64>,
@@ -165,7 +171,7 @@ pub(super) struct ReducedWork {
     /// `(A P)^T`, column major (6 columns of k).
     x: Vec<f64>,
     /// `p` and `w` of the two-sided update, k.
-    p: Vec<f64>,
+    pub(super) p: Vec<f64>,
     /// The reduced linear term, then the solution `y`, k.
     y: Vec<f64>,
     /// The trailing block's Cholesky factor, (k - 6)^2.

@@ -2,6 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::reduced::Problem;
 use crate::kinematics::jacobian::BASE_DOF;
 use crate::model::RobotModel;
 
@@ -42,6 +43,8 @@ pub struct StaticsScratch {
     pub(crate) regularization: f64,
     /// Joint torques before folding, nq.
     pub(crate) torques: DVector<f64>,
+    /// The working-set method's problem buffers (filled per pose).
+    pub(crate) problem: Problem,
 }
 
 impl StaticsScratch {
@@ -67,6 +70,7 @@ impl StaticsScratch {
             forces: DVector::zeros(m),
             regularization: 0.0,
             torques: DVector::zeros(nq),
+            problem: Problem::default(),
         }
     }
 

@@ -88,7 +88,8 @@ pub(crate) fn solve_working_set(
     if n == 0 {
         return None;
     }
-    let mut problem = Problem::new(contacts, mu, scratch);
+    let mut problem = std::mem::take(&mut scratch.problem);
+    problem.fill(contacts, mu, scratch);
     let mut set = WarmStart::new();
     match start.filter(|w| w.fits(n)) {
         Some(warm) => set.clone_from(warm),
@@ -115,6 +116,7 @@ pub(crate) fn solve_working_set(
             None => record.clear(),
         }
     }
+    scratch.problem = problem;
     outcome
 }
 
