@@ -109,7 +109,17 @@ pub(crate) fn solve_working_set(
             }
         }
     }
-    let outcome = iterate(contacts, tolerance, scratch, &mut problem, &mut set, solves);
+    // Each run has its own budget of MAX_WORKING_SET_SOLVES; `solves` sums them.
+    let mut run_solves = 0;
+    let outcome = iterate(
+        contacts,
+        tolerance,
+        scratch,
+        &mut problem,
+        &mut set,
+        &mut run_solves,
+    );
+    *solves += run_solves;
     if let Some(record) = record {
         match outcome {
             Some(_) => *record = set,
