@@ -35,7 +35,11 @@
 //!    the slip directions by a globalised Newton iteration, and the result is accepted only with
 //!    a duality-gap certificate bounding the weighted torques' distance to the exact optimum of
 //!    the cone program (the lift-off-only proof is in [`active_set`]). This covers both cases of
-//!    the Nao's crawl: the inner toe corners lift off, and a toe or forearm point slides.
+//!    the Nao's crawl: the inner toe corners lift off, and a toe or forearm point slides. The
+//!    small solve is in `reduced`, the certificate in `certificate`. Over a grid,
+//!    [`solve_quasi_static_warm`] starts each pose from its neighbour's working set
+//!    ([`WarmStart`]) and skips the closed form: about 3 small solves per pose (median) instead
+//!    of 10, and far fewer poses left for Clarabel (111 of Table 1's 9,975 instead of 663).
 //! 3. Otherwise *conic* ([`conic`]): the same objective as a QP with second-order cones (friction)
 //!    and a zero cone (balance), solved by Clarabel, then projected back onto the balance
 //!    equations so that the residual is at rounding level.
