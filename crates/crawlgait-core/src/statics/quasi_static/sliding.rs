@@ -33,7 +33,7 @@
 //! Clarabel, so the heuristic parts can cost time, never correctness.
 //!
 //!
-//! The certificate is in [`super::certificate`], the small solve in [`super::reduced`].
+//! The certificate is in the private module `certificate`, the small solve in `reduced`.
 
 use nalgebra::Vector3;
 
