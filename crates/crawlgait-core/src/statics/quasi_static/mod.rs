@@ -35,7 +35,11 @@
 //!    the slip directions by a globalised Newton iteration, and the result is accepted only with
 //!    a duality-gap certificate bounding the weighted torques' distance to the exact optimum of
 //!    the cone program (the lift-off-only proof is in [`active_set`]). This covers both cases of
-//!    the Nao's crawl: the inner toe corners lift off, and a toe or forearm point slides.
+//!    the Nao's crawl: the inner toe corners lift off, and a toe or forearm point slides. The
+//!    small solve is in `reduced`, the certificate in `certificate`. Over a grid,
+//!    [`solve_quasi_static_warm`] starts each pose from its neighbour's working set
+//!    ([`WarmStart`]) and skips the closed form: about 3 small solves per pose (median) instead
+//!    of 10, and far fewer poses left for Clarabel (111 of Table 1's 9,975 instead of 663).
 //! 3. Otherwise *conic* ([`conic`]): the same objective as a QP with second-order cones (friction)
 //!    and a zero cone (balance), solved by Clarabel, then projected back onto the balance
 //!    equations so that the residual is at rounding level.
@@ -46,8 +50,10 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod active_set;
+mod certificate;
 pub mod closed_form;
 pub mod conic;
+mod reduced;
 pub mod scratch;
 pub mod settings;
 pub mod sliding;
@@ -55,7 +61,8 @@ pub mod solve;
 
 pub use scratch::StaticsScratch;
 pub use settings::{StaticsMethod, StaticsSettings, default_joint_weights};
-pub use solve::{solve_quasi_static, solve_quasi_static_into};
+pub use sliding::WarmStart;
+pub use solve::{solve_quasi_static, solve_quasi_static_into, solve_quasi_static_warm};
 
 use nalgebra::{Point3, Unit, Vector3};
 
@@ -139,6 +146,9 @@ pub struct StaticsSolution {
     /// `"closed-form"` (no bound active), `"active-set"` (the working set of lifting and
     /// sliding contacts of [`sliding`], certified optimal) or `"clarabel"`.
     pub solver: &'static str,
+    /// Reduced solves the working-set method ([`sliding`]) spent on this pose (0 when it did not
+    /// run), whether or not it certified the answer: a measure of the work, for benchmarks.
+    pub working_set_solves: usize,
 }
 
 impl StaticsSolution {
@@ -153,6 +163,7 @@ impl StaticsSolution {
             objective: f64::INFINITY,
             bounds_active: false,
             solver: "closed-form",
+            working_set_solves: 0,
         }
     }
 }
