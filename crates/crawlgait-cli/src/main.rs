@@ -13,7 +13,27 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+/// A reader that closes our standard output early (`crawlgait table | head -1`) is not an
+/// error: the printing macros panic on the broken pipe, and this ends the program quietly
+/// instead, as the reader asked. Every other panic keeps the default report.
+fn quiet_on_broken_pipe() {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default_hook(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     let cli = args::Cli::parse();
     match commands::dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,

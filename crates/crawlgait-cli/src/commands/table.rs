@@ -39,7 +39,10 @@ pub fn run(args: &TableCommand) -> Result<()> {
     );
     print!("  elbow distance d_e = {:.4} m", model.chain.elbow_distance);
     match interval {
-        Some((lo, hi)) => println!(" (middle of the reachable interval [{lo:.4}, {hi:.4}] m)"),
+        Some((lo, hi)) => println!(
+            " (middle of [{lo:.4}, {hi:.4}] m, where every Table 1 pose closes with its joints \
+             above the floor; `crawlgait pose` gives the body's clearance)"
+        ),
         None => println!(" (given)"),
     }
     println!("  written to {}", args.out.display());
