@@ -17,7 +17,7 @@
 
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{
-    LIMIT_TOLERANCE, closed_chain_configuration, collision_height_range_of, limit_excess,
+    LIMIT_TOLERANCE, closed_chain_configuration, collision_height_range_of,
 };
 use crate::kinematics::forward::frame_placement;
 use rayon::prelude::*;
@@ -103,9 +103,7 @@ impl Evaluator<'_> {
                 (high, x)
             })
             .collect();
-        let excess = (0..self.q.len())
-            .map(|j| limit_excess(robot, j, self.q[j]))
-            .fold(0.0, f64::max);
+        let excess = super::paths::max_limit_excess(self.model, &self.q);
         let margin = self
             .moving
             .iter()
@@ -307,7 +305,7 @@ pub(crate) fn resting_pose(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::crawl_pose::collision_height_range;
+    use crate::kinematics::crawl_pose::{collision_height_range, limit_excess};
 
     fn edge_and_hip_supports(model: &CrawlModel) -> Vec<Vec<(usize, f64)>> {
         let robot = &model.robot;
