@@ -22,25 +22,26 @@
 //! interpolates across a limit boundary without flagging the safe side, as a clipped excess would.
 //! [`CostModel::exact_violations`] re-checks a gait's samples with the exact poses.
 //!
-//! Speed: [`CostModel::evaluate`] runs a specialised trilinear kernel (`cost/kernel.rs`: per-cell
-//! corner blocks, torques pre-scaled by the square roots of their weights, corner weights once
-//! per sample for all channels, cells whose corners all clear every indicator threshold skip the
-//! indicator channels) and allocates nothing. For [`Seed12`](crate::gait::spline::Seed12) and
-//! [`Code9`](crate::gait::spline::Code9) the cubic weights at the sample times are computed once
-//! per cost model, so an evaluation forms each angle as a 4-term dot product (bit-identical to
-//! [`Parameterization::sample_into`], which evaluates through the same weights).
-//! [`CostModel::evaluate_reference`] is the straightforward evaluation through
-//! [`GridInterpolator::evaluate_clamped`]; the two agree to 1e-12 relative in the torque cost and
-//! exactly in every indicator time (property-tested in `tests/cost.rs`). Callgrind, V-REP table,
-//! Seed12 alpha -30 to -88 deg grid-centre nominal gait (the `cost` bench): about 29.5k
-//! instructions per evaluation, against 47k before this kernel's second round and 80k for the
-//! reference.
+//! Speed: [`CostModel::evaluate`] allocates nothing and runs in passes over the samples
+//! (`cost/passes.rs`): the angles at every sample (for [`Seed12`](crate::gait::spline::Seed12)
+//! and [`Code9`](crate::gait::spline::Code9) from cubic weights computed once per cost model,
+//! bit-identical to [`Parameterization::sample_into`]); one test whether any range or rate
+//! indicator is on (if so, the gait is infeasible and every sample takes the general path); then
+//! locating every sample, the torque cost, and the indicators of the cells that need them, on a
+//! specialised trilinear kernel (`cost/kernel.rs`: per-cell corner blocks, torques pre-scaled by
+//! the square roots of their weights, cells whose corners all clear every indicator threshold
+//! skip the indicator channels). The two paths give the same bits (unit-tested).
+//! [`CostModel::evaluate_reference`] (`cost/reference.rs`) is the straightforward evaluation
+//! through [`GridInterpolator::evaluate_clamped`]; the fast path agrees with it to 1e-12 relative
+//! in the torque cost and exactly in every indicator time (property-tested in `tests/cost.rs`).
+//! Callgrind, V-REP table, Seed12 alpha -30 to -88 deg grid-centre nominal gait (the `cost`
+//! bench): INSTRUCTIONS_TBD instructions per evaluation, against 29.5k for one loop doing
+//! everything per sample (which was latency-bound: the same time at a fifth fewer instructions
+//! with AVX2) and 80k for the reference.
 
 use serde::{Deserialize, Serialize};
 
-use crate::gait::spline::{
-    AnglesAndRates, CubicWeights, GaitParameterization, Parameterization, dot4,
-};
+use crate::gait::spline::{GaitParameterization, Parameterization};
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{closed_chain_configuration, collision_height_range};
 use crate::optimize::problem::{Bounds, Evaluation, LinearEqualities, Problem};
@@ -50,6 +51,13 @@ use crate::units::deg_to_rad;
 use crate::{Error, Result};
 
 mod kernel;
+mod passes;
+mod reference;
+#[cfg(test)]
+mod tests;
+
+pub use passes::CostScratch;
+use passes::SampleWeights;
 
 /// Settings of the cost (4.29-4.35).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -196,8 +204,9 @@ pub struct CostModel {
     /// What the torques come from (the table's source).
     pub torque_source: String,
     times: Vec<f64>,
-    /// The cubic weights at `times` (empty for a piecewise parameterisation).
-    cubic_weights: Vec<CubicWeights>,
+    /// The cubic weights at `times`, one column per term (empty for a piecewise
+    /// parameterisation).
+    sample_weights: SampleWeights,
     quadrature: Vec<f64>,
     alpha_range: [f64; 2],
 }
@@ -316,10 +325,7 @@ impl CostModel {
         quadrature[0] = 0.5 * dt;
         quadrature[n - 1] = 0.5 * dt;
         let (alpha_start, alpha_end) = alpha_ends(&parameterization);
-        let cubic_weights = times
-            .iter()
-            .map_while(|&t| parameterization.cubic_weights(t))
-            .collect();
+        let sample_weights = SampleWeights::new(&parameterization, &times);
         Ok(Self {
             interpolant,
             fast,
@@ -331,136 +337,12 @@ impl CostModel {
             ],
             torque_joints,
             torque_source: table.source.clone(),
-            cubic_weights,
+            sample_weights,
             times,
             quadrature,
             alpha_range: [alpha_start.min(alpha_end), alpha_start.max(alpha_end)],
             settings,
         })
-    }
-
-    /// Scratch for [`CostModel::evaluate`].
-    pub fn scratch(&self) -> Vec<AnglesAndRates> {
-        vec![([0.0; 3], [0.0; 3]); self.times.len()]
-    }
-
-    /// The breakdown of the gait with parameters `params`. Allocation-free (`samples` is the
-    /// scratch from [`CostModel::scratch`], one slot per sample time); the inner loop is the
-    /// specialised trilinear kernel (`cost/kernel.rs`), equal to
-    /// [`CostModel::evaluate_reference`] up to rounding. For [`Seed12`](crate::gait::spline::Seed12)
-    /// and [`Code9`](crate::gait::spline::Code9) the angles come from cubic weights precomputed
-    /// at the sample times (bit-identical to [`Parameterization::sample_into`]; only the angles
-    /// and alpha's rate are written to `samples`).
-    pub fn evaluate(
-        &self,
-        params: &[f64],
-        samples: &mut [AnglesAndRates],
-    ) -> Result<CostBreakdown> {
-        if samples.len() != self.times.len() {
-            return Err(Error::Dimension {
-                what: "cost scratch (one slot per sample time)".to_string(),
-                expected: self.times.len(),
-                actual: samples.len(),
-            });
-        }
-        match (
-            self.cubic_weights.as_slice(),
-            self.parameterization.cubic_coefficients(params)?,
-        ) {
-            (weights, Some(c)) if weights.len() == samples.len() => {
-                // A first pass of only the angles (a short loop the compiler keeps in registers),
-                // then the interpolation pass reads them back.
-                for ((angles, rates), w) in samples.iter_mut().zip(weights) {
-                    *angles = [
-                        dot4(&w.values, &c[0]),
-                        dot4(&w.values, &c[1]),
-                        dot4(&w.values, &c[2]),
-                    ];
-                    rates[2] = dot4(&w.rates, &c[2]);
-                }
-            }
-            _ => self
-                .parameterization
-                .sample_into(params, &self.times, samples)?,
-        }
-        let mut sums = Sums::default();
-        for ((angles, rates), &quadrature) in samples.iter().zip(&self.quadrature) {
-            self.add_sample(&mut sums, *angles, rates[2], quadrature);
-        }
-        Ok(self.breakdown(sums.torque_cost, sums.violations, sums.measure))
-    }
-
-    /// One sample of [`CostModel::evaluate`]: the same indicators, in the same order, as
-    /// [`CostModel::evaluate_reference`].
-    #[inline(always)]
-    fn add_sample(&self, sums: &mut Sums, angles: [f64; 3], alpha_rate: f64, weight: f64) {
-        let [t3, t4, a] = angles;
-        let tol = RANGE_TOLERANCE;
-        let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
-        let [a_low, a_high] = self.alpha_range;
-        // `if x > y { x } else { y }` equals f64::max here (both operands are NaN together).
-        let larger = |x: f64, y: f64| if x > y { x } else { y };
-        let e3 = larger(t3_low - t3, t3 - t3_high);
-        let e4 = larger(t4_low - t4, t4 - t4_high);
-        let ea = larger(a_low - a, a - a_high);
-        let mut excess = 0.0;
-        let mut violated = false;
-        // One branch for the usual case (no range or rate indicator on).
-        if (e3 > tol) | (e4 > tol) | (ea > tol) | (alpha_rate >= 0.0) {
-            let v = &mut sums.violations;
-            if e3 > tol {
-                v.theta3_range_s += weight;
-                excess += e3;
-            }
-            if e4 > tol {
-                v.theta4_range_s += weight;
-                excess += e4;
-            }
-            if ea > tol {
-                v.alpha_range_s += weight;
-                excess += ea;
-            }
-            if alpha_rate >= 0.0 {
-                v.alpha_rate_s += weight;
-                excess += alpha_rate + 1e-3;
-            }
-            violated = true;
-        }
-        let (state, located) = self.fast.locate(t3, t4, a);
-        match state {
-            kernel::CellState::NotOk => {
-                sums.violations.no_torque_s += weight;
-                excess += 1.0;
-                violated = true;
-            }
-            kernel::CellState::Safe => {
-                sums.torque_cost += weight * self.fast.torque_square_sum(&located);
-            }
-            kernel::CellState::Check => {
-                sums.torque_cost += weight * self.fast.torque_square_sum(&located);
-                let [hip, margin, lowest, _] = self.fast.indicators(&located);
-                let v = &mut sums.violations;
-                let below = self.hip_threshold_m - hip;
-                if below > 0.0 {
-                    v.hip_height_s += weight;
-                    excess += below;
-                    violated = true;
-                }
-                if self.settings.joint_limits && margin < -INDICATOR_TOLERANCE {
-                    v.joint_limits_s += weight;
-                    excess -= margin;
-                    violated = true;
-                }
-                if lowest < -INDICATOR_TOLERANCE {
-                    v.body_in_floor_s += weight;
-                    excess -= lowest;
-                    violated = true;
-                }
-            }
-        }
-        if violated {
-            sums.measure += weight * excess;
-        }
     }
 
     /// The breakdown from the sums over the samples.
@@ -474,78 +356,6 @@ impl CostModel {
             seed_total: torque_cost + penalty,
             violation_measure: if total > 0.0 { total + measure } else { 0.0 },
         }
-    }
-
-    /// The same breakdown as [`CostModel::evaluate`], computed the straightforward way (the
-    /// general [`GridInterpolator::evaluate_clamped`] per sample): the reference the fast path is
-    /// tested against (they agree to rounding, see `tests/cost.rs`).
-    pub fn evaluate_reference(
-        &self,
-        params: &[f64],
-        samples: &mut [AnglesAndRates],
-    ) -> Result<CostBreakdown> {
-        self.parameterization
-            .sample_into(params, &self.times, samples)?;
-        let mut b = CostBreakdown::default();
-        let mut v = Violations::default();
-        let mut measure = 0.0;
-        let mut out = [0.0; CHANNELS];
-        let w = self.settings.weights;
-        let tol = 1e-9;
-        for ((angles, rates), weight) in samples.iter().zip(&self.quadrature) {
-            let [t3, t4, a] = *angles;
-            let mut excess = 0.0;
-            let e3 = (self.table_ranges_rad[0][0] - t3).max(t3 - self.table_ranges_rad[0][1]);
-            if e3 > tol {
-                v.theta3_range_s += weight;
-                excess += e3;
-            }
-            let e4 = (self.table_ranges_rad[1][0] - t4).max(t4 - self.table_ranges_rad[1][1]);
-            if e4 > tol {
-                v.theta4_range_s += weight;
-                excess += e4;
-            }
-            let ea = (self.alpha_range[0] - a).max(a - self.alpha_range[1]);
-            if ea > tol {
-                v.alpha_range_s += weight;
-                excess += ea;
-            }
-            if rates[2] >= 0.0 {
-                v.alpha_rate_s += weight;
-                excess += rates[2] + 1e-3;
-            }
-            let clamped = self.interpolant.evaluate_clamped(t3, t4, a, &mut out);
-            if clamped.not_ok {
-                v.no_torque_s += weight;
-                excess += 1.0;
-            } else {
-                let c_tau = w[0] * out[0] * out[0]
-                    + w[1] * out[1] * out[1]
-                    + w[2] * out[2] * out[2]
-                    + w[3] * out[3] * out[3];
-                b.torque_cost += weight * c_tau;
-                let below = self.hip_threshold_m - out[HIP];
-                if below > 0.0 {
-                    v.hip_height_s += weight;
-                    excess += below;
-                }
-                if self.settings.joint_limits && out[LIMIT_MARGIN] < -INDICATOR_TOLERANCE {
-                    v.joint_limits_s += weight;
-                    excess -= out[LIMIT_MARGIN];
-                }
-                if out[LOWEST] < -INDICATOR_TOLERANCE {
-                    v.body_in_floor_s += weight;
-                    excess -= out[LOWEST];
-                }
-            }
-            measure += weight * excess;
-        }
-        let total = v.total_s();
-        b.violations = v;
-        b.penalty = self.settings.violation_constant * total;
-        b.seed_total = b.torque_cost + b.penalty;
-        b.violation_measure = if total > 0.0 { total + measure } else { 0.0 };
-        Ok(b)
     }
 
     /// Sample times (s).
@@ -587,7 +397,7 @@ impl<'a> GaitProblem<'a> {
 }
 
 impl Problem for GaitProblem<'_> {
-    type Scratch = Vec<AnglesAndRates>;
+    type Scratch = CostScratch;
     fn dimension(&self) -> usize {
         self.bounds.dimension()
     }
@@ -630,10 +440,10 @@ impl CostModel {
     /// sample (hip height, joint limits, body in the floor; the range and rate indicators are
     /// exact already). Returns the violation times (s).
     pub fn exact_violations(&self, model: &CrawlModel, params: &[f64]) -> Result<Violations> {
-        let mut samples = self.scratch();
+        let mut samples = vec![([0.0; 3], [0.0; 3]); self.times.len()];
         self.parameterization
             .sample_into(params, &self.times, &mut samples)?;
-        let interpolated = self.evaluate(params, &mut samples.clone())?.violations;
+        let interpolated = self.evaluate(params, &mut self.scratch())?.violations;
         let mut v = Violations {
             hip_height_s: 0.0,
             joint_limits_s: 0.0,

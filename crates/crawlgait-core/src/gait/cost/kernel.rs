@@ -15,10 +15,12 @@
 //!   torques are interpolated there. The other Ok cells keep their 8 corners' indicator channels
 //!   (hip height, joint-limit margin, lowest body point, padded to 4) in a second per-cell table.
 //!   The indicators are thus exactly those of the reference;
-//! * the cell index is located with comparisons and the 2^52 rounding trick (no saturating float
-//!   to integer conversion); a query outside the grid (or NaN) is clamped onto it, as
-//!   `evaluate_clamped` does (the cost counts the range indicators itself);
-//! * a cell whose 8 corners are not all Ok is reported as such and nothing is interpolated.
+//! * the cell index is located with float comparisons and the 2^52 rounding trick (no branch,
+//!   no saturating float to integer conversion, so a loop locating every sample of a gait
+//!   vectorises); a query outside the grid (or NaN) is clamped onto it, as `evaluate_clamped`
+//!   does (the cost counts the range indicators itself);
+//! * a cell whose 8 corners are not all Ok is reported as such, and holds zero torques, so the
+//!   torque cost of a whole gait is one pass without branches on the cell state.
 //!
 //! Memory: 256 bytes per cell for the torques plus 256 per non-safe Ok cell (about 2.2 MB plus
 //! up to as much again for the 20 x 18 x 24 cells of the seed's Table 1 grid); a gait touches a
@@ -58,18 +60,18 @@ struct ClampedAxis {
     last_node: f64,
     /// `count - 2` as a float: the last cell.
     last_cell_float: f64,
-    /// `count - 2`: the last cell.
-    last_cell: u32,
 }
 
-/// 2^52: adding it to a float in `[0, 2^31)` leaves the nearest integer in the low 32 bits of
-/// the sum's representation (one add and one move instead of the saturating `as` conversion).
+/// 2^52: adding it to a float in `[0, 2^31)` rounds it to an integer, which the low 32 bits of
+/// the sum's representation hold.
 const ROUND_TO_INTEGER: f64 = 4_503_599_627_370_496.0;
 
 impl ClampedAxis {
-    /// Cell and fraction of `x`, clamped onto the axis (NaN goes to the first node).
+    /// Cell (an integer, as a float) and fraction of `x`, clamped onto the axis (NaN goes to
+    /// the first node). Only float operations without branches, so that a loop over samples
+    /// vectorises.
     #[inline(always)]
-    fn locate(&self, x: f64) -> (usize, f64) {
+    fn locate(&self, x: f64) -> (f64, f64) {
         let t = (x - self.min) * self.inverse_step;
         // Written as comparisons (one maxsd / minsd each) rather than f64::max / f64::min, whose
         // NaN handling costs extra instructions: `t > 0` is false for NaN, so NaN lands on 0.
@@ -80,25 +82,25 @@ impl ClampedAxis {
             self.last_node
         };
         // t is in [0, count - 1] here, far below 2^31 (the node count is checked in `new`):
-        // the nearest integer, then one down if it is above t, is the floor.
-        let nearest = (t + ROUND_TO_INTEGER).to_bits() as u32;
-        let nearest_float = f64::from(nearest);
-        let above = nearest_float > t;
-        let floor = nearest - u32::from(above);
-        let floor_float = if above {
-            nearest_float - 1.0
-        } else {
-            nearest_float
-        };
+        // adding and subtracting 2^52 rounds it to the nearest integer; one down if that is
+        // above t gives the floor.
+        let nearest = (t + ROUND_TO_INTEGER) - ROUND_TO_INTEGER;
+        let floor = if nearest > t { nearest - 1.0 } else { nearest };
         // The last node belongs to the last cell (fraction 1).
-        let i = floor.min(self.last_cell);
-        let i_float = if floor_float < self.last_cell_float {
-            floor_float
+        let i = if floor < self.last_cell_float {
+            floor
         } else {
             self.last_cell_float
         };
-        (i as usize, t - i_float)
+        (i, t - i)
     }
+}
+
+/// A non-negative integer below 2^32 held in a float, as an integer: the low 32 bits of
+/// `x + 2^52` (one add and one move instead of the saturating `as` conversion).
+#[inline(always)]
+fn float_to_index(x: f64) -> u32 {
+    (x + ROUND_TO_INTEGER).to_bits() as u32
 }
 
 /// A located query: its cell, its entry in `cells` and the 8 corner weights (in [`CORNERS`]
@@ -129,8 +131,32 @@ pub(super) struct CostGrid {
     /// [`CELL_CHECK`] plus the cell's index in `check_indicators`.
     cells: Vec<u32>,
     axes: [ClampedAxis; 3],
-    /// Cell strides of theta3 and theta4 (alpha's is 1).
-    cell_strides: [usize; 2],
+    /// Cell strides of theta3 and theta4 (alpha's is 1), as floats (exact: the cell count is
+    /// far below 2^53).
+    cell_strides: [f64; 2],
+}
+
+/// The located samples of one gait, one slot per sample (the fast path's scratch): each
+/// sample's cell and its fractions along theta3, theta4 and alpha.
+#[derive(Debug, Clone, Default)]
+pub(super) struct SampleCells {
+    cell: Vec<u32>,
+    fractions: [Vec<f64>; 3],
+}
+
+impl SampleCells {
+    /// Room for `samples` samples.
+    pub(super) fn new(samples: usize) -> Self {
+        SampleCells {
+            cell: vec![0; samples],
+            fractions: std::array::from_fn(|_| vec![0.0; samples]),
+        }
+    }
+
+    /// The number of sample slots.
+    pub(super) fn len(&self) -> usize {
+        self.cell.len()
+    }
 }
 
 /// Whether a located cell can be interpolated, and whether its indicators must be.
@@ -177,7 +203,6 @@ impl CostGrid {
             inverse_step: 1.0 / axis.step,
             last_node: (axis.count - 1) as f64,
             last_cell_float: axis.count.saturating_sub(2) as f64,
-            last_cell: u32::try_from(axis.count.saturating_sub(2)).unwrap_or(u32::MAX),
         });
         let (n3, n4, na) = (grid.theta3.count, grid.theta4.count, grid.alpha.count);
         let cell_count = n3.saturating_sub(1) * n4.saturating_sub(1) * na.saturating_sub(1);
@@ -209,7 +234,9 @@ impl CostGrid {
                             safe &= *value > lowest + SAFE_MARGIN;
                         }
                     }
-                    cell_torques.push(corners);
+                    // A cell that is not Ok keeps zero torques, so that a loop over samples may
+                    // add its (zero) contribution without a branch.
+                    cell_torques.push(if all_ok { corners } else { [[0.0; TORQUES]; 8] });
                     cells.push(match (all_ok, safe) {
                         (false, _) => CELL_NOT_OK,
                         (true, true) => CELL_SAFE,
@@ -229,40 +256,113 @@ impl CostGrid {
             check_indicators,
             cells,
             axes,
-            cell_strides: [(n4 - 1) * (na - 1), na - 1],
+            cell_strides: [((n4 - 1) * (na - 1)) as f64, (na - 1) as f64],
         }
     }
 
-    /// Locates `(theta3, theta4, alpha)`, clamped onto the grid, and says what its cell allows.
+    /// The cell (as a float) and the fractions of `(theta3, theta4, alpha)`, clamped onto the
+    /// grid.
     #[inline(always)]
-    pub(super) fn locate(&self, theta3: f64, theta4: f64, alpha: f64) -> (CellState, Located) {
+    fn cell_and_fractions(&self, theta3: f64, theta4: f64, alpha: f64) -> (f64, [f64; 3]) {
         let (i3, f3) = self.axes[0].locate(theta3);
         let (i4, f4) = self.axes[1].locate(theta4);
         let (ia, fa) = self.axes[2].locate(alpha);
         let cell = i3 * self.cell_strides[0] + i4 * self.cell_strides[1] + ia;
+        (cell, [f3, f4, fa])
+    }
+
+    /// What the cell `cell` allows, with its entry in `cells` ([`CELL_NOT_OK`] for a cell out
+    /// of range, which locating never gives).
+    #[inline(always)]
+    fn state(&self, cell: usize) -> (CellState, u32) {
         let entry = self.cells.get(cell).copied().unwrap_or(CELL_NOT_OK);
         let state = match entry {
             CELL_NOT_OK => CellState::NotOk,
             CELL_SAFE => CellState::Safe,
             _ => CellState::Check,
         };
-        let (g3, g4, ga) = (1.0 - f3, 1.0 - f4, 1.0 - fa);
-        let (w00, w01, w10, w11) = (g3 * g4, g3 * f4, f3 * g4, f3 * f4);
+        (state, entry)
+    }
+
+    /// Locates `(theta3, theta4, alpha)`, clamped onto the grid, and says what its cell allows.
+    #[inline(always)]
+    pub(super) fn locate(&self, theta3: f64, theta4: f64, alpha: f64) -> (CellState, Located) {
+        let (cell, fractions) = self.cell_and_fractions(theta3, theta4, alpha);
+        let cell = float_to_index(cell) as usize;
+        let (state, entry) = self.state(cell);
         let located = Located {
             cell,
             entry,
-            weights: [
-                w00 * ga,
-                w00 * fa,
-                w01 * ga,
-                w01 * fa,
-                w10 * ga,
-                w10 * fa,
-                w11 * ga,
-                w11 * fa,
-            ],
+            weights: corner_weights(fractions),
         };
         (state, located)
+    }
+
+    /// Locates every sample `(theta3[k], theta4[k], alpha[k])` into `out` (as
+    /// [`CostGrid::locate`] does, without reading the cell table: a loop the compiler
+    /// vectorises).
+    pub(super) fn locate_samples(&self, angles: [&[f64]; 3], out: &mut SampleCells) {
+        let n = out.len();
+        let (Some(theta3), Some(theta4), Some(alpha)) =
+            (angles[0].get(..n), angles[1].get(..n), angles[2].get(..n))
+        else {
+            return;
+        };
+        let [f3, f4, fa] = &mut out.fractions;
+        let (f3, f4, fa, cells) = (&mut f3[..n], &mut f4[..n], &mut fa[..n], &mut out.cell[..n]);
+        for k in 0..n {
+            let (cell, [g3, g4, ga]) = self.cell_and_fractions(theta3[k], theta4[k], alpha[k]);
+            cells[k] = float_to_index(cell);
+            f3[k] = g3;
+            f4[k] = g4;
+            fa[k] = ga;
+        }
+    }
+
+    /// `sum_k quadrature[k] * c_tau(sample k)` over the located samples, in sample order: the
+    /// same sum, bit for bit, as adding [`CostGrid::torque_square_sum`] of each sample whose
+    /// cell is not [`CellState::NotOk`] (such a cell holds zero torques, so its sample adds
+    /// +0). One pass without branches on the cell state.
+    pub(super) fn torque_cost(&self, samples: &SampleCells, quadrature: &[f64]) -> f64 {
+        let n = samples.len().min(quadrature.len());
+        let [f3, f4, fa] = &samples.fractions;
+        let mut total = 0.0;
+        for k in 0..n {
+            let Some(corners) = self.cell_torques.get(samples.cell[k] as usize) else {
+                continue;
+            };
+            let out = corner_sum(corners, corner_weights([f3[k], f4[k], fa[k]]));
+            total += quadrature[k]
+                * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]);
+        }
+        total
+    }
+
+    /// What the cell of located sample `k` allows, and the sample as [`CostGrid::locate`] gives
+    /// it (its corner weights are formed only for a [`CellState::Check`] cell, the only one
+    /// whose indicators are read; `None` for `k` out of range).
+    #[inline(always)]
+    pub(super) fn sample(&self, samples: &SampleCells, k: usize) -> Option<(CellState, Located)> {
+        let cell = *samples.cell.get(k)? as usize;
+        let (state, entry) = self.state(cell);
+        let weights = if state == CellState::Check {
+            corner_weights(
+                samples
+                    .fractions
+                    .each_ref()
+                    .map(|f| f.get(k).copied().unwrap_or(0.0)),
+            )
+        } else {
+            [0.0; 8]
+        };
+        Some((
+            state,
+            Located {
+                cell,
+                entry,
+                weights,
+            },
+        ))
     }
 
     /// The weighted sum of squared torques `sum_i w_i tau_i^2` at a located query (a cell that
@@ -289,6 +389,24 @@ impl CostGrid {
         };
         corner_sum(corners, located.weights)
     }
+}
+
+/// The trilinear weights of the 8 corners (in [`CORNERS`] order) at fractions
+/// `[f3, f4, fa]`.
+#[inline(always)]
+fn corner_weights([f3, f4, fa]: [f64; 3]) -> [f64; 8] {
+    let (g3, g4, ga) = (1.0 - f3, 1.0 - f4, 1.0 - fa);
+    let (w00, w01, w10, w11) = (g3 * g4, g3 * f4, f3 * g4, f3 * f4);
+    [
+        w00 * ga,
+        w00 * fa,
+        w01 * ga,
+        w01 * fa,
+        w10 * ga,
+        w10 * fa,
+        w11 * ga,
+        w11 * fa,
+    ]
 }
 
 /// `sum_k weights[k] * corners[k]`, per lane.

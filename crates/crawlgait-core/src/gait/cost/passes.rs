@@ -1,0 +1,328 @@
+//! The passes of [`CostModel::evaluate`] over a gait's samples, and their scratch.
+//!
+//! Each pass is a short loop over the samples (the angles, the range test, locating on the grid,
+//! the torque cost, the indicators of cells that are not safe), so the compiler keeps each in
+//! registers and vectorises the arithmetic ones; one loop doing everything per sample was
+//! latency-bound (measured: locating alone cost 0.74 us of 2.2 us per evaluation).
+
+use super::kernel;
+use super::{CostBreakdown, CostModel, INDICATOR_TOLERANCE, RANGE_TOLERANCE, Sums, Violations};
+use crate::gait::spline::{AnglesAndRates, GaitParameterization, Parameterization};
+use crate::{Error, Result};
+
+/// The weights of a cubic parameterisation at the sample times, stored by term (column `j`
+/// holds term `j`'s weight at every sample), so that forming one angle at every sample is a loop
+/// over samples the compiler vectorises. Sample `s` of an angle with coefficients `c` is
+/// `values[0][s] c[0] + values[1][s] c[1] + values[2][s] c[2] + values[3][s] c[3]`, summed left to
+/// right as [`dot4`](crate::gait::spline::dot4) does, so the angles are bit-identical to
+/// [`Parameterization::sample_into`]'s.
+#[derive(Debug, Clone, Default)]
+pub(super) struct SampleWeights {
+    values: [Vec<f64>; 4],
+    rates: [Vec<f64>; 4],
+}
+
+impl SampleWeights {
+    /// The weights of `parameterization` at `times` (empty unless it is one cubic per angle).
+    pub(super) fn new(parameterization: &GaitParameterization, times: &[f64]) -> Self {
+        let mut weights = SampleWeights::default();
+        let Some(per_sample) = times
+            .iter()
+            .map(|&t| parameterization.cubic_weights(t))
+            .collect::<Option<Vec<_>>>()
+        else {
+            return weights;
+        };
+        for w in per_sample {
+            for j in 0..4 {
+                weights.values[j].push(w.values[j]);
+                weights.rates[j].push(w.rates[j]);
+            }
+        }
+        weights
+    }
+
+    /// Whether there is one weight per sample of `count`.
+    fn covers(&self, count: usize) -> bool {
+        self.values[0].len() == count
+    }
+}
+
+/// `out[s] = columns[0][s] c[0] + columns[1][s] c[1] + columns[2][s] c[2] + columns[3][s] c[3]`,
+/// left to right, for every sample `s`.
+#[inline(always)]
+fn combine_columns(columns: &[Vec<f64>; 4], c: &[f64; 4], out: &mut [f64]) {
+    let n = out.len();
+    let (Some(w0), Some(w1), Some(w2), Some(w3)) = (
+        columns[0].get(..n),
+        columns[1].get(..n),
+        columns[2].get(..n),
+        columns[3].get(..n),
+    ) else {
+        return;
+    };
+    for s in 0..n {
+        out[s] = w0[s] * c[0] + w1[s] * c[1] + w2[s] * c[2] + w3[s] * c[3];
+    }
+}
+
+/// Scratch of [`CostModel::evaluate`]: one slot per sample time, reused across evaluations.
+#[derive(Debug, Clone)]
+pub struct CostScratch {
+    /// Angles and rates per sample, for the piecewise parameterisations and the reference.
+    pub(super) samples: Vec<AnglesAndRates>,
+    /// theta3, theta4 and alpha (rad) per sample.
+    pub(super) angles: [Vec<f64>; 3],
+    /// d alpha / dt (rad/s) per sample.
+    pub(super) alpha_rate: Vec<f64>,
+    /// The samples' cells on the table's grid.
+    cells: kernel::SampleCells,
+}
+
+impl CostScratch {
+    pub(super) fn new(samples: usize) -> Self {
+        CostScratch {
+            samples: vec![([0.0; 3], [0.0; 3]); samples],
+            angles: std::array::from_fn(|_| vec![0.0; samples]),
+            alpha_rate: vec![0.0; samples],
+            cells: kernel::SampleCells::new(samples),
+        }
+    }
+
+    /// The number of sample slots.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether there are no sample slots (never, for a scratch from [`CostModel::scratch`]).
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+}
+
+impl CostModel {
+    /// Scratch for [`CostModel::evaluate`] and [`CostModel::evaluate_reference`].
+    pub fn scratch(&self) -> CostScratch {
+        CostScratch::new(self.times.len())
+    }
+
+    /// The breakdown of the gait with parameters `params`. Allocation-free (`scratch` is from
+    /// [`CostModel::scratch`]); equal to [`CostModel::evaluate_reference`] up to rounding.
+    ///
+    /// In passes over the samples, each a short loop (see `cost/kernel.rs`):
+    /// 1. the angles and alpha's rate at every sample (for [`Seed12`](crate::gait::spline::Seed12)
+    ///    and [`Code9`](crate::gait::spline::Code9) from cubic weights precomputed at the sample
+    ///    times, bit-identical to [`Parameterization::sample_into`]);
+    /// 2. whether any range or rate indicator is on anywhere. If one is (an infeasible
+    ///    candidate), every sample goes through the general per-sample path and the rest is
+    ///    skipped;
+    /// 3. every sample located on the grid;
+    /// 4. the torque cost, one pass without branches;
+    /// 5. the indicators of the samples whose cell is not safe.
+    ///
+    /// Both paths give the same bits (tested): the same per-sample values, added in the same
+    /// order.
+    pub fn evaluate(&self, params: &[f64], scratch: &mut CostScratch) -> Result<CostBreakdown> {
+        let n = self.times.len();
+        if scratch.len() != n {
+            return Err(Error::Dimension {
+                what: "cost scratch (one slot per sample time)".to_string(),
+                expected: n,
+                actual: scratch.len(),
+            });
+        }
+        self.sample_angles(params, scratch)?;
+        let [theta3, theta4, alpha] = &scratch.angles;
+        let angles = [theta3.as_slice(), theta4.as_slice(), alpha.as_slice()];
+        if self.any_range_indicator(angles, &scratch.alpha_rate) {
+            return Ok(self.evaluate_per_sample(angles, &scratch.alpha_rate));
+        }
+        let cells = &mut scratch.cells;
+        self.fast.locate_samples(angles, cells);
+        let mut sums = Sums {
+            torque_cost: self.fast.torque_cost(cells, &self.quadrature),
+            ..Sums::default()
+        };
+        for (k, &weight) in self.quadrature.iter().enumerate() {
+            let Some((state, located)) = self.fast.sample(cells, k) else {
+                break;
+            };
+            if state == kernel::CellState::Safe {
+                continue;
+            }
+            // No range or rate indicator is on: the excess starts at zero, as in `add_sample`.
+            let (mut excess, mut violated) = (0.0, false);
+            self.add_cell_indicators(
+                &mut sums.violations,
+                state,
+                &located,
+                weight,
+                &mut excess,
+                &mut violated,
+            );
+            if violated {
+                sums.measure += weight * excess;
+            }
+        }
+        Ok(self.breakdown(sums.torque_cost, sums.violations, sums.measure))
+    }
+
+    /// The general path of [`CostModel::evaluate`]: every sample on its own, with every
+    /// indicator.
+    pub(super) fn evaluate_per_sample(
+        &self,
+        angles: [&[f64]; 3],
+        alpha_rate: &[f64],
+    ) -> CostBreakdown {
+        let mut sums = Sums::default();
+        let [theta3, theta4, alpha] = angles;
+        for ((((&t3, &t4), &a), &rate), &weight) in theta3
+            .iter()
+            .zip(theta4)
+            .zip(alpha)
+            .zip(alpha_rate)
+            .zip(&self.quadrature)
+        {
+            self.add_sample(&mut sums, [t3, t4, a], rate, weight);
+        }
+        self.breakdown(sums.torque_cost, sums.violations, sums.measure)
+    }
+
+    /// Pass 1 of [`CostModel::evaluate`]: the angles and alpha's rate at every sample time.
+    pub(super) fn sample_angles(&self, params: &[f64], scratch: &mut CostScratch) -> Result<()> {
+        let n = self.times.len();
+        match self.parameterization.cubic_coefficients(params)? {
+            Some(c) if self.sample_weights.covers(n) => {
+                for (angle, coefficients) in scratch.angles.iter_mut().zip(&c) {
+                    combine_columns(&self.sample_weights.values, coefficients, angle);
+                }
+                combine_columns(&self.sample_weights.rates, &c[2], &mut scratch.alpha_rate);
+            }
+            _ => {
+                self.parameterization
+                    .sample_into(params, &self.times, &mut scratch.samples)?;
+                for (k, (angles, rates)) in scratch.samples.iter().enumerate() {
+                    for (column, &value) in scratch.angles.iter_mut().zip(angles) {
+                        column[k] = value;
+                    }
+                    scratch.alpha_rate[k] = rates[2];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Pass 2 of [`CostModel::evaluate`]: whether any sample has a range or rate indicator on
+    /// (or a NaN angle or rate), by the tests of [`CostModel::add_sample`].
+    pub(super) fn any_range_indicator(&self, angles: [&[f64]; 3], alpha_rate: &[f64]) -> bool {
+        let tol = RANGE_TOLERANCE;
+        let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
+        let [a_low, a_high] = self.alpha_range;
+        let larger = |x: f64, y: f64| if x > y { x } else { y };
+        let [theta3, theta4, alpha] = angles;
+        let mut any = false;
+        for (((&t3, &t4), &a), &rate) in theta3.iter().zip(theta4).zip(alpha).zip(alpha_rate) {
+            let inside = (larger(t3_low - t3, t3 - t3_high) <= tol)
+                & (larger(t4_low - t4, t4 - t4_high) <= tol)
+                & (larger(a_low - a, a - a_high) <= tol)
+                & (rate < 0.0);
+            any |= !inside;
+        }
+        any
+    }
+
+    /// One sample of the general path: the same indicators, in the same order, as
+    /// [`CostModel::evaluate_reference`].
+    #[inline(always)]
+    fn add_sample(&self, sums: &mut Sums, angles: [f64; 3], alpha_rate: f64, weight: f64) {
+        let [t3, t4, a] = angles;
+        let tol = RANGE_TOLERANCE;
+        let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
+        let [a_low, a_high] = self.alpha_range;
+        // `if x > y { x } else { y }` equals f64::max here (both operands are NaN together).
+        let larger = |x: f64, y: f64| if x > y { x } else { y };
+        let e3 = larger(t3_low - t3, t3 - t3_high);
+        let e4 = larger(t4_low - t4, t4 - t4_high);
+        let ea = larger(a_low - a, a - a_high);
+        let mut excess = 0.0;
+        let mut violated = false;
+        // One branch for the usual case (no range or rate indicator on).
+        if (e3 > tol) | (e4 > tol) | (ea > tol) | (alpha_rate >= 0.0) {
+            let v = &mut sums.violations;
+            if e3 > tol {
+                v.theta3_range_s += weight;
+                excess += e3;
+            }
+            if e4 > tol {
+                v.theta4_range_s += weight;
+                excess += e4;
+            }
+            if ea > tol {
+                v.alpha_range_s += weight;
+                excess += ea;
+            }
+            if alpha_rate >= 0.0 {
+                v.alpha_rate_s += weight;
+                excess += alpha_rate + 1e-3;
+            }
+            violated = true;
+        }
+        let (state, located) = self.fast.locate(t3, t4, a);
+        if state != kernel::CellState::NotOk {
+            sums.torque_cost += weight * self.fast.torque_square_sum(&located);
+        }
+        self.add_cell_indicators(
+            &mut sums.violations,
+            state,
+            &located,
+            weight,
+            &mut excess,
+            &mut violated,
+        );
+        if violated {
+            sums.measure += weight * excess;
+        }
+    }
+
+    /// The indicators a sample's cell decides: no torque (a cell that is not Ok), and for a
+    /// cell that must check them, hip height, joint limits and body in the floor. Adds their
+    /// times to `v` and their excesses to `excess`, and sets `violated` if one is on.
+    #[inline(always)]
+    fn add_cell_indicators(
+        &self,
+        v: &mut Violations,
+        state: kernel::CellState,
+        located: &kernel::Located,
+        weight: f64,
+        excess: &mut f64,
+        violated: &mut bool,
+    ) {
+        match state {
+            kernel::CellState::NotOk => {
+                v.no_torque_s += weight;
+                *excess += 1.0;
+                *violated = true;
+            }
+            kernel::CellState::Safe => {}
+            kernel::CellState::Check => {
+                let [hip, margin, lowest, _] = self.fast.indicators(located);
+                let below = self.hip_threshold_m - hip;
+                if below > 0.0 {
+                    v.hip_height_s += weight;
+                    *excess += below;
+                    *violated = true;
+                }
+                if self.settings.joint_limits && margin < -INDICATOR_TOLERANCE {
+                    v.joint_limits_s += weight;
+                    *excess -= margin;
+                    *violated = true;
+                }
+                if lowest < -INDICATOR_TOLERANCE {
+                    v.body_in_floor_s += weight;
+                    *excess -= lowest;
+                    *violated = true;
+                }
+            }
+        }
+    }
+}
