@@ -34,10 +34,13 @@
 //! [`CostModel::evaluate_reference`] (`cost/reference.rs`) is the straightforward evaluation
 //! through [`GridInterpolator::evaluate_clamped`]; the fast path agrees with it to 1e-12 relative
 //! in the torque cost and exactly in every indicator time (property-tested in `tests/cost.rs`).
-//! Callgrind, V-REP table, Seed12 alpha -30 to -88 deg grid-centre nominal gait (the `cost`
-//! bench): INSTRUCTIONS_TBD instructions per evaluation, against 29.5k for one loop doing
-//! everything per sample (which was latency-bound: the same time at a fifth fewer instructions
-//! with AVX2) and 80k for the reference.
+//! Callgrind, Seed12 grid-centre nominal gait: 27.3k instructions per evaluation on the V-REP
+//! table, alpha -30 to -88 deg (the `cost` bench; its 5 deg cells put a quarter of the samples in
+//! cells whose indicators must be checked), and 22.5k on our own table, alpha -45 to -88 deg
+//! (`crawlgait bench`), against 29.5k and 26.3k for one loop doing everything per sample and 80k
+//! for the reference. Fewer instructions are not the point: the single loop was latency-bound
+//! (the same time at a fifth fewer instructions with AVX2), and the passes run 1.5x faster on
+//! one thread (`crawlgait bench`).
 
 use serde::{Deserialize, Serialize};
 
