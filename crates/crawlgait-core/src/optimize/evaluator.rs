@@ -1,4 +1,5 @@
-//! Evaluating populations: in parallel with rayon, counted, and keeping the best point ever seen.
+//! Evaluating populations: in parallel (a hot [`Team`] during a run, or one rayon `par_chunks`
+//! per call), counted, and keeping the best point ever seen.
 //!
 //! Every point's [`Evaluation`] depends on that point only (the scratch is workspace), and the
 //! results are written to the point's own slot, so the outcome is bit-identical whatever the
@@ -9,10 +10,14 @@ use rayon::prelude::*;
 
 use super::problem::{Evaluation, Problem};
 use super::search_space::SearchSpace;
+use super::team::Team;
 
 /// Evaluates the `results.len()` points stored row after row in `points` (each
 /// `problem.dimension()` long) in parallel, one scratch per rayon task; `scratches` is grown as
 /// needed and reused across calls. Evaluations are [`Evaluation::sanitized`].
+///
+/// Each call wakes the rayon pool anew; for many populations in a row (an optimizer run) a
+/// [`Team`] from [`with_team`](super::team::with_team) dispatches far faster.
 pub fn evaluate_population<P: Problem>(
     problem: &P,
     points: &[f64],
@@ -58,13 +63,23 @@ pub fn evaluate_population<P: Problem>(
         });
 }
 
+/// How an [`Evaluator`] evaluates populations.
+enum Backend<'a, P: Problem> {
+    /// [`evaluate_population`]: one rayon call per population.
+    Rayon {
+        scratches: Vec<P::Scratch>,
+        parallel: bool,
+    },
+    /// A hot team for the length of a run.
+    Team(Team<'a, P>),
+}
+
 /// What solvers evaluate through: the problem, its [`SearchSpace`], the evaluation count and the
 /// best point seen so far.
 pub struct Evaluator<'a, P: Problem> {
     problem: &'a P,
     space: SearchSpace,
-    scratches: Vec<P::Scratch>,
-    parallel: bool,
+    backend: Backend<'a, P>,
     evaluations: u64,
     best_x: Vec<f64>,
     best: Evaluation,
@@ -73,14 +88,32 @@ pub struct Evaluator<'a, P: Problem> {
 }
 
 impl<'a, P: Problem> Evaluator<'a, P> {
-    /// An evaluator for `problem` searching `space`; `parallel` enables rayon.
+    /// An evaluator for `problem` searching `space` through [`evaluate_population`]; `parallel`
+    /// enables rayon.
     pub fn new(problem: &'a P, space: SearchSpace, parallel: bool) -> Self {
+        Self::with_backend(
+            problem,
+            space,
+            Backend::Rayon {
+                scratches: Vec::new(),
+                parallel,
+            },
+        )
+    }
+
+    /// An evaluator for the team's problem searching `space` through `team` (what
+    /// [`Executor::run`](super::executor::Executor::run) uses). Results are the same bits as with
+    /// [`Evaluator::new`].
+    pub fn with_team(space: SearchSpace, team: Team<'a, P>) -> Self {
+        Self::with_backend(team.problem(), space, Backend::Team(team))
+    }
+
+    fn with_backend(problem: &'a P, space: SearchSpace, backend: Backend<'a, P>) -> Self {
         let dimension = space.dimension();
         Evaluator {
             problem,
             space,
-            scratches: Vec::new(),
-            parallel,
+            backend,
             evaluations: 0,
             best_x: vec![f64::NAN; dimension],
             best: Evaluation::worst(),
@@ -103,13 +136,13 @@ impl<'a, P: Problem> Evaluator<'a, P> {
     /// [`SearchSpace::structural_violation`] to each problem violation, and updates the count and
     /// the best point (the first of equals wins).
     pub fn evaluate(&mut self, points: &[f64], results: &mut [Evaluation]) {
-        evaluate_population(
-            self.problem,
-            points,
-            results,
-            &mut self.scratches,
-            self.parallel,
-        );
+        match &mut self.backend {
+            Backend::Rayon {
+                scratches,
+                parallel,
+            } => evaluate_population(self.problem, points, results, scratches, *parallel),
+            Backend::Team(team) => team.evaluate(points, results),
+        }
         let dimension = self.space.dimension();
         for (x, result) in points.chunks_exact(dimension).zip(results.iter_mut()) {
             let structural = self.space.structural_violation(x);

@@ -16,6 +16,7 @@ use super::observer::Observer;
 use super::problem::{Evaluation, Problem};
 use super::search_space::SearchSpace;
 use super::solver::{Solver, State};
+use super::team::with_team;
 use crate::{Error, Result};
 
 /// Why a run stopped.
@@ -69,8 +70,9 @@ pub struct ExecutorSettings {
     /// Wall-clock limit, checked after each generation; the only non-deterministic rule
     /// (default: none).
     pub timeout: Option<Duration>,
-    /// Evaluate populations in parallel with rayon (default: true). Results are identical
-    /// either way.
+    /// Evaluate populations in parallel on the rayon pool (default: true), with a hot
+    /// [`Team`](super::team::Team) of `rayon::current_num_threads()` threads kept for the whole
+    /// run. Results are identical either way.
     pub parallel: bool,
 }
 
@@ -193,11 +195,26 @@ impl<'a, P: Problem, S: Solver<P>> Executor<'a, P, S> {
     }
 
     /// Runs to the first stopping rule. Errors only for invalid settings or problem definitions.
+    ///
+    /// With [`ExecutorSettings::parallel`] and more than one rayon thread, a hot
+    /// [`Team`](super::team::Team) evaluates every generation; a panic in the problem's evaluation
+    /// propagates from here whichever thread it happened on.
     pub fn run(mut self, rng: &mut ChaCha8Rng) -> Result<OptimizationResult> {
         self.settings.validate()?;
         let start = Instant::now();
         let space = SearchSpace::new(self.problem)?;
-        let mut evaluator = Evaluator::new(self.problem, space, self.settings.parallel);
+        let problem = self.problem;
+        with_team(problem, self.settings.parallel, |team| {
+            self.run_with(Evaluator::with_team(space, team), rng, start)
+        })
+    }
+
+    fn run_with(
+        &mut self,
+        mut evaluator: Evaluator<'_, P>,
+        rng: &mut ChaCha8Rng,
+        start: Instant,
+    ) -> Result<OptimizationResult> {
         self.solver.initialize(&mut evaluator, rng)?;
         let mut state = State {
             generation: 0,

@@ -8,7 +8,7 @@
 //! * [`SearchSpace`] ([`search_space`]): the free variables `x = x0 + N z` of the equalities and
 //!   the repair onto bounds and equalities;
 //! * [`Evaluator`] ([`evaluator`]): parallel, deterministic evaluation that counts and keeps the
-//!   best point ever seen;
+//!   best point ever seen, through a hot [`Team`] ([`team`]) of rayon workers for a whole run;
 //! * [`Solver`] ([`solver`]): one generation at a time; [`GeneticAlgorithm`] ([`ga`], MATLAB `ga`
 //!   defaults) and [`Cmaes`] ([`cmaes`], IPOP-CMA-ES);
 //! * [`Executor`] ([`executor`]): the loop, stopping rules ([`TerminationReason`]) and
@@ -50,6 +50,9 @@ pub mod problem;
 pub mod random;
 pub mod search_space;
 pub mod solver;
+pub mod team;
+#[cfg(test)]
+mod team_tests;
 #[cfg(test)]
 mod test_problems;
 #[cfg(test)]
@@ -65,3 +68,4 @@ pub use observer::{HistoryObserver, LogObserver, Observer};
 pub use problem::{Bounds, Evaluation, LinearEqualities, Problem};
 pub use search_space::{AffineSubspace, SearchSpace};
 pub use solver::{Solver, State};
+pub use team::{Team, with_team};

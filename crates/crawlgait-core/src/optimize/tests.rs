@@ -204,7 +204,7 @@ fn an_infeasible_problem_returns_the_least_violating_point() {
     assert_abs_diff_eq!(result.evaluation.violation, 1.0, epsilon = 1e-8);
 }
 
-fn assert_bit_identical(a: &OptimizationResult, b: &OptimizationResult) {
+pub(super) fn assert_bit_identical(a: &OptimizationResult, b: &OptimizationResult) {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&a.x), bits(&b.x));
     assert_eq!(a.evaluation.cost.to_bits(), b.evaluation.cost.to_bits());
