@@ -2,15 +2,21 @@
 //! cost about 1 µs per evaluation (the lead's target: a full GA run, 200 per generation, 12
 //! variables, to its stopping rule, well under a second).
 //!
-//! Run: `cargo bench -p crawlgait-core --bench optimize`.
+//! The `population_200_1us` group drives the same GA generations through the three ways of
+//! evaluating a population: serially, one rayon `par_chunks` per generation (the old path) and a
+//! hot [`Team`](crawlgait_core::optimize::Team) for the whole run (what `Executor::run` uses now),
+//! and reports evaluations per second.
+//!
+//! Run: `cargo bench -p crawlgait-core --bench optimize` (add a filter such as
+//! `population_200` to run one group).
 
 use std::hint::black_box;
 
 use crawlgait_core::optimize::{
-    Bounds, Cmaes, CmaesSettings, Evaluation, Executor, ExecutorSettings, GaSettings,
-    GeneticAlgorithm, Problem,
+    Bounds, Cmaes, CmaesSettings, Evaluation, Evaluator, Executor, ExecutorSettings, GaSettings,
+    GeneticAlgorithm, Problem, SearchSpace, Solver, evaluate_population, with_team,
 };
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -79,6 +85,92 @@ fn cmaes_run(problem: &Rosenbrock12) -> u64 {
     black_box(result.evaluations)
 }
 
+/// How [`ga_generations`] evaluates.
+#[derive(Clone, Copy)]
+enum Evaluation200 {
+    Serial,
+    RayonPerGeneration,
+    HotTeam,
+}
+
+/// GA generations on `problem` (population 200), driven without the executor, returning the
+/// evaluations done.
+fn ga_generations(problem: &Rosenbrock12, generations: usize, how: Evaluation200) -> u64 {
+    let drive = |mut evaluator: Evaluator<'_, Rosenbrock12>| {
+        let mut solver =
+            GeneticAlgorithm::new(GaSettings::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        solver
+            .initialize(&mut evaluator, &mut rng)
+            .unwrap_or_else(|e| panic!("{e}"));
+        for _ in 0..generations {
+            solver
+                .step(&mut evaluator, &mut rng)
+                .unwrap_or_else(|e| panic!("{e}"));
+        }
+        black_box(evaluator.evaluations())
+    };
+    let space = SearchSpace::new(problem).unwrap_or_else(|e| panic!("{e}"));
+    match how {
+        Evaluation200::Serial => drive(Evaluator::new(problem, space, false)),
+        Evaluation200::RayonPerGeneration => drive(Evaluator::new(problem, space, true)),
+        Evaluation200::HotTeam => with_team(problem, true, |team| {
+            drive(Evaluator::with_team(space, team))
+        }),
+    }
+}
+
+/// `generations` populations of 200 fixed points evaluated back to back (no solver work in
+/// between), through one rayon call per population or a hot team.
+fn back_to_back(problem: &Rosenbrock12, points: &[f64], generations: usize, team: bool) {
+    let mut results = vec![Evaluation::worst(); 200];
+    if team {
+        with_team(problem, true, |mut team| {
+            for _ in 0..generations {
+                team.evaluate(points, &mut results);
+            }
+        });
+    } else {
+        let mut scratches = Vec::new();
+        for _ in 0..generations {
+            evaluate_population(problem, points, &mut results, &mut scratches, true);
+        }
+    }
+    black_box(results[0]);
+}
+
+fn population_200(c: &mut Criterion) {
+    let padded = Rosenbrock12::new(PADDING_STEPS);
+    const GENERATIONS: usize = 60;
+    let evaluations = ga_generations(&padded, GENERATIONS, Evaluation200::Serial);
+    let mut group = c.benchmark_group("population_200_1us");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(evaluations));
+    for (name, how) in [
+        ("ga_60_generations_serial", Evaluation200::Serial),
+        (
+            "ga_60_generations_rayon_per_generation",
+            Evaluation200::RayonPerGeneration,
+        ),
+        ("ga_60_generations_hot_team", Evaluation200::HotTeam),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| ga_generations(&padded, GENERATIONS, how))
+        });
+    }
+    let points: Vec<f64> = (0..200 * 12)
+        .map(|i| -5.0 + 15.0 * ((i as f64 * 0.618_033_988_75) % 1.0))
+        .collect();
+    group.throughput(Throughput::Elements(200 * GENERATIONS as u64));
+    group.bench_function("back_to_back_rayon_per_generation", |b| {
+        b.iter(|| back_to_back(&padded, &points, GENERATIONS, false))
+    });
+    group.bench_function("back_to_back_hot_team", |b| {
+        b.iter(|| back_to_back(&padded, &points, GENERATIONS, true))
+    });
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
     let cheap = Rosenbrock12::new(0);
     let padded = Rosenbrock12::new(PADDING_STEPS);
@@ -102,5 +194,5 @@ fn benches(c: &mut Criterion) {
     );
 }
 
-criterion_group!(optimize, benches);
+criterion_group!(optimize, population_200, benches);
 criterion_main!(optimize);

@@ -10,7 +10,9 @@
 //!   one result slot per point) behind an epoch counter; helpers spin on the counter
 //!   ([`std::hint::spin_loop`]) and start within about a microsecond.
 //! * Work is shared dynamically: everyone, the caller included, claims a few rows at a time from
-//!   a shared counter, so a descheduled vCPU delays only the rows it holds.
+//!   a shared counter; once none are left the caller evaluates, from the last one back, the rows
+//!   still unfinished, so a helper whose vCPU is taken away mid-claim delays nobody (a row done
+//!   twice gives the same bits twice).
 //! * A helper that has been idle for [`IDLE_LIMIT`] returns its worker to rayon (which sleeps in
 //!   the usual way); the caller spawns a fresh one at the next generation. An idle team therefore
 //!   never burns a core for long, and a pool worker is never held hostage by an idle helper (so a
@@ -63,6 +65,8 @@ struct Job {
     points: Vec<f64>,
     costs: Vec<AtomicU64>,
     violations: Vec<AtomicU64>,
+    /// Per row: whether its result is stored.
+    finished: Vec<AtomicBool>,
     /// The first row not yet claimed (may run past `count`).
     next: AtomicUsize,
     /// Rows evaluated and stored.
@@ -79,13 +83,16 @@ impl Job {
         self.points.extend_from_slice(points);
         self.costs.resize_with(count, AtomicU64::default);
         self.violations.resize_with(count, AtomicU64::default);
+        self.finished.resize_with(count, AtomicBool::default);
+        for finished in &mut self.finished {
+            *finished.get_mut() = false;
+        }
         *self.next.get_mut() = 0;
         *self.done.get_mut() = 0;
     }
 
     /// Claims rows and evaluates them until none are left.
     fn work<P: Problem>(&self, problem: &P, scratch: &mut P::Scratch) {
-        let dimension = self.dimension;
         loop {
             let start = self.next.fetch_add(self.rows_per_claim, Ordering::Relaxed);
             if start >= self.count {
@@ -93,13 +100,35 @@ impl Job {
             }
             let end = (start + self.rows_per_claim).min(self.count);
             for row in start..end {
-                let x = &self.points[row * dimension..(row + 1) * dimension];
-                let evaluation = problem.evaluate(x, scratch).sanitized();
-                self.costs[row].store(evaluation.cost.to_bits(), Ordering::Relaxed);
-                self.violations[row].store(evaluation.violation.to_bits(), Ordering::Relaxed);
+                self.evaluate_row(row, problem, scratch);
             }
-            // Release: the stores above are visible to whoever acquires `done`.
-            self.done.fetch_add(end - start, Ordering::Release);
+        }
+    }
+
+    /// Evaluates the rows that are claimed but not yet stored, from the last one back, while
+    /// their claimers (which go forward) may be descheduled: a vCPU that is taken away mid-claim
+    /// then delays nobody. A row evaluated twice gets the same bits both times.
+    fn rescue<P: Problem>(&self, problem: &P, scratch: &mut P::Scratch) {
+        for row in (0..self.count).rev() {
+            if self.is_done() {
+                return;
+            }
+            if !self.finished[row].load(Ordering::Acquire) {
+                self.evaluate_row(row, problem, scratch);
+            }
+        }
+    }
+
+    fn evaluate_row<P: Problem>(&self, row: usize, problem: &P, scratch: &mut P::Scratch) {
+        let dimension = self.dimension;
+        let x = &self.points[row * dimension..(row + 1) * dimension];
+        let evaluation = problem.evaluate(x, scratch).sanitized();
+        self.costs[row].store(evaluation.cost.to_bits(), Ordering::Relaxed);
+        self.violations[row].store(evaluation.violation.to_bits(), Ordering::Relaxed);
+        // Only the first to store the row counts it. Release: the stores above are visible to
+        // whoever acquires `done`.
+        if !self.finished[row].swap(true, Ordering::AcqRel) {
+            self.done.fetch_add(1, Ordering::Release);
         }
     }
 
@@ -316,7 +345,7 @@ pub fn with_team<P: Problem, R>(
         panic: Mutex::new(None),
         scratches: Mutex::new(Vec::new()),
     };
-    rayon::in_place_scope(|scope| {
+    let result = rayon::in_place_scope(|scope| {
         let _shutdown = ShutdownOnDrop(&shared);
         let spawner = ScopeSpawner {
             scope,
@@ -331,7 +360,11 @@ pub fn with_team<P: Problem, R>(
             scratch: None,
             job: None,
         })
-    })
+    });
+    // The scope has waited for every helper: a panic the caller worked around (by rescuing the
+    // rows) or finished before seeing is resumed now.
+    shared.resume_helper_panic();
+    result
 }
 
 impl<'a, P: Problem> Team<'a, P> {
@@ -393,6 +426,7 @@ impl<'a, P: Problem> Team<'a, P> {
             }
         }
         job.work(problem, scratch);
+        job.rescue(problem, scratch);
         let mut spins = 0u32;
         while !job.is_done() {
             shared.resume_helper_panic();
@@ -403,6 +437,8 @@ impl<'a, P: Problem> Team<'a, P> {
             }
         }
         *lock(&shared.job) = None;
+        // A helper may have panicked on a row the caller then evaluated itself.
+        shared.resume_helper_panic();
         job.read(results);
         self.job = Some(job);
     }

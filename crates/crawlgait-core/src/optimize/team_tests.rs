@@ -1,5 +1,5 @@
-//! The hot team: same bits as the serial path for any thread count, every slot filled once under
-//! uneven work, panics propagated, and no deadlock with a problem that uses rayon itself.
+//! The hot team: same bits as the serial path for any thread count, every slot filled under uneven
+//! work, panics propagated, and no deadlock with a problem that uses rayon itself.
 
 use std::hint::black_box;
 use std::sync::Mutex;
@@ -56,10 +56,12 @@ impl<P> Recorded<P> {
         }
     }
 
-    /// The log in a canonical order, emptied.
+    /// The distinct evaluations in a canonical order, emptied (the team may evaluate a row
+    /// twice, with the same bits).
     fn take_sorted(&self) -> Vec<(Vec<u64>, u64, u64)> {
         let mut log = std::mem::take(&mut *self.log.lock().unwrap_or_else(|e| e.into_inner()));
         log.sort();
+        log.dedup();
         log
     }
 }
@@ -149,7 +151,7 @@ impl Problem for Uneven {
 }
 
 #[test]
-fn uneven_work_fills_every_slot_once_with_the_serial_bits() {
+fn uneven_work_fills_every_slot_with_the_serial_bits() {
     let sizes = [200, 7, 1, 0, 2, 350, 3, 200];
     let problem = Uneven {
         bounds: Bounds::uniform(2, -1.0, 1e3).unwrap_or_else(|e| panic!("{e}")),
@@ -198,9 +200,15 @@ fn uneven_work_fills_every_slot_once_with_the_serial_bits() {
                 }
             })
         });
+        // Every slot was filled (the bits above); a row is evaluated once by its claimer and at
+        // most once more by the caller's rescue of unfinished rows.
         for (row, calls) in problem.calls.iter().enumerate() {
             let expected = 5 * sizes.iter().filter(|&&count| count > row).count();
-            assert_eq!(calls.load(Ordering::Relaxed), expected, "row {row}");
+            let calls = calls.load(Ordering::Relaxed);
+            assert!(
+                (expected..=2 * expected).contains(&calls),
+                "row {row}: {calls} calls for {expected} evaluations"
+            );
         }
     }
     // Serial team: no threads, the same bits.
