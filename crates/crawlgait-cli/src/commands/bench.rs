@@ -15,7 +15,9 @@ use crawlgait_core::kinematics::center_of_mass::center_of_mass;
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::kinematics::crawl_pose::closed_chain_configuration;
 use crawlgait_core::kinematics::forward::forward_kinematics;
-use crawlgait_core::optimize::{CmaesSettings, Evaluation, Problem, evaluate_population};
+use crawlgait_core::optimize::{
+    CmaesSettings, Evaluation, Problem, evaluate_population, with_team,
+};
 use crawlgait_core::statics::gravity::{default_gravity, generalized_gravity_fixed};
 use crawlgait_core::statics::grid::Grid3;
 use crawlgait_core::statics::grid::GridAxis;
@@ -129,25 +131,35 @@ pub fn run(args: &BenchCommand) -> Result<()> {
     );
     let problem = GaitProblem::new(&cost)?;
     let population = spread_population(&problem, &x, 200);
-    for (name, parallel) in [("one thread", false), ("all threads (rayon)", true)] {
-        let mut results = vec![Evaluation::worst(); 200];
-        let mut scratches = Vec::new();
-        let per_population = per_call(r, 50, || {
-            evaluate_population(
-                &problem,
-                &population,
-                &mut results,
-                &mut scratches,
-                parallel,
-            );
-            black_box(results[0]);
+    let mut results = vec![Evaluation::worst(); 200];
+    let mut scratches = Vec::new();
+    let one_thread = per_call(r, 50, || {
+        evaluate_population(&problem, &population, &mut results, &mut scratches, false);
+        black_box(results[0]);
+    });
+    println!(
+        "{:<58} {:>12.0} /s",
+        "  cost evaluations per second, population 200, one thread",
+        200.0 / one_thread.as_secs_f64()
+    );
+    // What an optimizer run sees: generations back to back through one hot team (its start
+    // included), as `Executor::run` evaluates them.
+    const GENERATIONS: u32 = 60;
+    let mut threads = 1;
+    let per_team = per_call(r, 1, || {
+        with_team(&problem, true, |mut team| {
+            threads = team.threads();
+            for _ in 0..GENERATIONS {
+                team.evaluate(&population, &mut results);
+            }
         });
-        println!(
-            "{:<58} {:>12.0} /s",
-            format!("  cost evaluations per second, population 200, {name}"),
-            200.0 / per_population.as_secs_f64()
-        );
-    }
+        black_box(results[0]);
+    });
+    println!(
+        "{:<58} {:>12.0} /s",
+        format!("  the same, {GENERATIONS} generations on a hot team of {threads} threads"),
+        200.0 * f64::from(GENERATIONS) / per_team.as_secs_f64()
+    );
     for kind in [OptimizerKind::Ga, OptimizerKind::Cmaes] {
         let start = Instant::now();
         let result = optimize_gait(&cost, kind, 1, Some(x.clone()), Some(200_000), NoObserver)?;

@@ -41,6 +41,12 @@ const SPINS_PER_CLOCK_CHECK: u32 = 64;
 /// Clock checks between two offers to run other pending rayon work while idle.
 const CLOCK_CHECKS_PER_RAYON_YIELD: u32 = 8;
 
+/// Idle time after which a helper also yields its time slice at each clock check, so that on a
+/// loaded machine it does not take the core from the caller (or anyone) between generations.
+/// Shorter than most solver steps would be too eager; a yield with nothing else to run costs
+/// about a microsecond.
+const IDLE_BEFORE_OS_YIELD: Duration = Duration::from_micros(50);
+
 /// Spin iterations of the waiting caller before it also yields its time slice (a helper holding
 /// the last rows may share its vCPU).
 const CALLER_SPINS_BEFORE_YIELD: u32 = 2_000;
@@ -220,7 +226,8 @@ impl<P: Problem> Shared<'_, P> {
             if spins % SPINS_PER_CLOCK_CHECK != 0 {
                 continue;
             }
-            if idle_since.elapsed() >= IDLE_LIMIT {
+            let idle = idle_since.elapsed();
+            if idle >= IDLE_LIMIT {
                 // Leave, unless a job arrived meanwhile and there is still room: the caller
                 // counts `live` after bumping the epoch, we check the epoch after leaving `live`,
                 // so either it spawns a replacement or we see its job (SeqCst on both sides).
@@ -240,6 +247,8 @@ impl<P: Problem> Shared<'_, P> {
             } else if (spins / SPINS_PER_CLOCK_CHECK) % CLOCK_CHECKS_PER_RAYON_YIELD == 0 {
                 // Run pending rayon work (e.g. jobs a problem's own parallel code injected).
                 let _ = rayon::yield_now();
+            } else if idle >= IDLE_BEFORE_OS_YIELD {
+                thread::yield_now();
             }
         }
         lock(&self.scratches).push(scratch);
