@@ -52,8 +52,11 @@ const IDLE_BEFORE_OS_YIELD: Duration = Duration::from_micros(50);
 const CALLER_SPINS_BEFORE_YIELD: u32 = 2_000;
 
 /// Claims per thread and generation aimed at (more claims balance better; each costs one
-/// contended atomic add).
+/// contended atomic add and moves the result cache lines once).
 const CLAIMS_PER_THREAD: usize = 16;
+
+/// The most rows in one claim.
+const MAX_ROWS_PER_CLAIM: usize = 32;
 
 /// Locks a mutex, ignoring poisoning (no lock here is held across code that can panic).
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -97,17 +100,20 @@ impl Job {
         *self.done.get_mut() = 0;
     }
 
-    /// Claims rows and evaluates them until none are left.
+    /// Claims rows and evaluates them until none are left; each claim's results are published
+    /// together, so cache lines shared with other threads move once per claim, not per row.
     fn work<P: Problem>(&self, problem: &P, scratch: &mut P::Scratch) {
+        let mut claimed = [Evaluation::worst(); MAX_ROWS_PER_CLAIM];
         loop {
             let start = self.next.fetch_add(self.rows_per_claim, Ordering::Relaxed);
             if start >= self.count {
                 return;
             }
             let end = (start + self.rows_per_claim).min(self.count);
-            for row in start..end {
-                self.evaluate_row(row, problem, scratch);
+            for (row, evaluation) in (start..end).zip(claimed.iter_mut()) {
+                *evaluation = self.evaluate_row(row, problem, scratch);
             }
+            self.publish(start, &claimed[..end - start]);
         }
     }
 
@@ -120,21 +126,37 @@ impl Job {
                 return;
             }
             if !self.finished[row].load(Ordering::Acquire) {
-                self.evaluate_row(row, problem, scratch);
+                let evaluation = self.evaluate_row(row, problem, scratch);
+                self.publish(row, &[evaluation]);
             }
         }
     }
 
-    fn evaluate_row<P: Problem>(&self, row: usize, problem: &P, scratch: &mut P::Scratch) {
+    fn evaluate_row<P: Problem>(
+        &self,
+        row: usize,
+        problem: &P,
+        scratch: &mut P::Scratch,
+    ) -> Evaluation {
         let dimension = self.dimension;
         let x = &self.points[row * dimension..(row + 1) * dimension];
-        let evaluation = problem.evaluate(x, scratch).sanitized();
-        self.costs[row].store(evaluation.cost.to_bits(), Ordering::Relaxed);
-        self.violations[row].store(evaluation.violation.to_bits(), Ordering::Relaxed);
-        // Only the first to store the row counts it. Release: the stores above are visible to
-        // whoever acquires `done`.
-        if !self.finished[row].swap(true, Ordering::AcqRel) {
-            self.done.fetch_add(1, Ordering::Release);
+        problem.evaluate(x, scratch).sanitized()
+    }
+
+    /// Stores the results of the rows from `start` on.
+    fn publish(&self, start: usize, evaluations: &[Evaluation]) {
+        let mut first = 0;
+        for (row, evaluation) in (start..).zip(evaluations) {
+            self.costs[row].store(evaluation.cost.to_bits(), Ordering::Relaxed);
+            self.violations[row].store(evaluation.violation.to_bits(), Ordering::Relaxed);
+            // Only the first to store a row counts it.
+            if !self.finished[row].swap(true, Ordering::AcqRel) {
+                first += 1;
+            }
+        }
+        if first > 0 {
+            // Release: the stores above are visible to whoever acquires `done`.
+            self.done.fetch_add(first, Ordering::Release);
         }
     }
 
@@ -403,7 +425,8 @@ impl<'a, P: Problem> Team<'a, P> {
         };
         let shared = hot.shared;
         shared.resume_helper_panic();
-        let rows_per_claim = (count / ((shared.helpers + 1) * CLAIMS_PER_THREAD)).max(1);
+        let rows_per_claim =
+            (count / ((shared.helpers + 1) * CLAIMS_PER_THREAD)).clamp(1, MAX_ROWS_PER_CLAIM);
         let fill = |job: &mut Job| job.fill(dimension, points, count, rows_per_claim);
         // Reuse the last job's buffers unless a helper still holds it.
         let mut reused = self.job.take();
