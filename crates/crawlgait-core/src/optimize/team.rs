@@ -47,10 +47,6 @@ const CLOCK_CHECKS_PER_RAYON_YIELD: u32 = 8;
 /// about a microsecond.
 const IDLE_BEFORE_OS_YIELD: Duration = Duration::from_micros(50);
 
-/// Spin iterations of the waiting caller before it also yields its time slice (a helper holding
-/// the last rows may share its vCPU).
-const CALLER_SPINS_BEFORE_YIELD: u32 = 2_000;
-
 /// Claims per thread and generation aimed at (more claims balance better; each costs one
 /// contended atomic add and moves the result cache lines once).
 const CLAIMS_PER_THREAD: usize = 16;
@@ -119,7 +115,9 @@ impl Job {
 
     /// Evaluates the rows that are claimed but not yet stored, from the last one back, while
     /// their claimers (which go forward) may be descheduled: a vCPU that is taken away mid-claim
-    /// then delays nobody. A row evaluated twice gets the same bits both times.
+    /// then delays nobody. A row evaluated twice gets the same bits both times. On return every
+    /// row's result is visible to this thread: it saw `done` complete, or saw each row's
+    /// `finished` flag (acquiring the stores made before it) or stored the row itself.
     fn rescue<P: Problem>(&self, problem: &P, scratch: &mut P::Scratch) {
         for row in (0..self.count).rev() {
             if self.is_done() {
@@ -165,7 +163,7 @@ impl Job {
         self.done.load(Ordering::Acquire) >= self.count
     }
 
-    /// Copies the results out (after [`Job::is_done`]).
+    /// Copies the results out (after [`Job::rescue`]).
     fn read(&self, results: &mut [Evaluation]) {
         for ((result, cost), violation) in results.iter_mut().zip(&self.costs).zip(&self.violations)
         {
@@ -458,16 +456,8 @@ impl<'a, P: Problem> Team<'a, P> {
             }
         }
         job.work(problem, scratch);
+        // Afterwards every row is stored and visible here: the caller never waits for a helper.
         job.rescue(problem, scratch);
-        let mut spins = 0u32;
-        while !job.is_done() {
-            shared.resume_helper_panic();
-            spin_loop();
-            spins = spins.saturating_add(1);
-            if spins >= CALLER_SPINS_BEFORE_YIELD {
-                thread::yield_now();
-            }
-        }
         *lock(&shared.job) = None;
         // A helper may have panicked on a row the caller then evaluated itself.
         shared.resume_helper_panic();
