@@ -168,6 +168,25 @@ fn population_200(c: &mut Criterion) {
     group.bench_function("back_to_back_hot_team", |b| {
         b.iter(|| back_to_back(&padded, &points, GENERATIONS, true))
     });
+    // The ceiling for two threads on this machine: two serial loops sharing nothing (twice the
+    // evaluations).
+    group.throughput(Throughput::Elements(2 * 200 * GENERATIONS as u64));
+    group.bench_function("back_to_back_two_independent_serial_threads", |b| {
+        let serial = || {
+            let mut results = vec![Evaluation::worst(); 200];
+            let mut scratches = Vec::new();
+            for _ in 0..GENERATIONS {
+                evaluate_population(&padded, &points, &mut results, &mut scratches, false);
+            }
+            black_box(results[0]);
+        };
+        b.iter(|| {
+            std::thread::scope(|s| {
+                s.spawn(serial);
+                s.spawn(serial);
+            })
+        })
+    });
     group.finish();
 }
 
