@@ -6,7 +6,7 @@
 //! so a plain rayon `par_iter` per generation gains little from a second core. [`with_team`]
 //! instead keeps helper loops alive on the rayon pool for the whole of a run:
 //!
-//! * The calling thread publishes each generation as a [`Job`] (an owned copy of the points and
+//! * The calling thread publishes each generation as a job (an owned copy of the points and
 //!   one result slot per point) behind an epoch counter; helpers spin on the counter
 //!   ([`std::hint::spin_loop`]) and start within about a microsecond.
 //! * Work is shared dynamically: everyone, the caller included, claims a few rows at a time from
