@@ -26,11 +26,11 @@
 //! (`cost/passes.rs`): the angles at every sample (for [`Seed12`](crate::gait::spline::Seed12)
 //! and [`Code9`](crate::gait::spline::Code9) from cubic weights computed once per cost model,
 //! bit-identical to [`Parameterization::sample_into`]); one test whether any range or rate
-//! indicator is on (if so, the gait is infeasible and every sample takes the general path); then
-//! locating every sample, the torque cost, and the indicators of the cells that need them, on a
+//! indicator is on (if so, the gait is infeasible and every sample's indicators are checked);
+//! then locating every sample, the torque cost, and the indicators of the cells that need them, on a
 //! specialised trilinear kernel (`cost/kernel.rs`: per-cell corner blocks, torques pre-scaled by
 //! the square roots of their weights, cells whose corners all clear every indicator threshold
-//! skip the indicator channels). The two paths give the same bits (unit-tested).
+//! skip the indicator channels), with the same bits as one sample at a time (unit-tested).
 //! [`CostModel::evaluate_reference`] (`cost/reference.rs`) is the straightforward evaluation
 //! through [`GridInterpolator::evaluate_clamped`]; the fast path agrees with it to 1e-12 relative
 //! in the torque cost and exactly in every indicator time (property-tested in `tests/cost.rs`).

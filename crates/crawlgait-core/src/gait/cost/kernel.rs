@@ -103,12 +103,10 @@ fn float_to_index(x: f64) -> u32 {
     (x + ROUND_TO_INTEGER).to_bits() as u32
 }
 
-/// A located query: its cell, its entry in `cells` and the 8 corner weights (in [`CORNERS`]
+/// A located query: its cell's entry in `cells` and the 8 corner weights (in [`CORNERS`]
 /// order).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Located {
-    /// The cell index.
-    cell: usize,
     /// The cell's entry in `cells`.
     entry: u32,
     /// The trilinear weights of the 8 corners.
@@ -286,21 +284,25 @@ impl CostGrid {
 
     /// Locates `(theta3, theta4, alpha)`, clamped onto the grid, and says what its cell allows.
     #[inline(always)]
-    pub(super) fn locate(&self, theta3: f64, theta4: f64, alpha: f64) -> (CellState, Located) {
+    #[cfg(test)]
+    pub(super) fn locate(
+        &self,
+        theta3: f64,
+        theta4: f64,
+        alpha: f64,
+    ) -> (CellState, usize, Located) {
         let (cell, fractions) = self.cell_and_fractions(theta3, theta4, alpha);
         let cell = float_to_index(cell) as usize;
         let (state, entry) = self.state(cell);
         let located = Located {
-            cell,
             entry,
             weights: corner_weights(fractions),
         };
-        (state, located)
+        (state, cell, located)
     }
 
-    /// Locates every sample `(theta3[k], theta4[k], alpha[k])` into `out` (as
-    /// [`CostGrid::locate`] does, without reading the cell table: a loop the compiler
-    /// vectorises).
+    /// Locates every sample `(theta3[k], theta4[k], alpha[k])` into `out` (the cells and
+    /// fractions of `locate`, without reading the cell table: a loop the compiler vectorises).
     pub(super) fn locate_samples(&self, angles: [&[f64]; 3], out: &mut SampleCells) {
         let n = out.len();
         let (Some(theta3), Some(theta4), Some(alpha)) =
@@ -320,15 +322,18 @@ impl CostGrid {
     }
 
     /// `sum_k quadrature[k] * c_tau(sample k)` over the located samples, in sample order: the
-    /// same sum, bit for bit, as adding [`CostGrid::torque_square_sum`] of each sample whose
+    /// same sum, bit for bit, as adding `torque_square_sum` of each sample whose
     /// cell is not [`CellState::NotOk`] (such a cell holds zero torques, so its sample adds
     /// +0). One pass without branches on the cell state.
     pub(super) fn torque_cost(&self, samples: &SampleCells, quadrature: &[f64]) -> f64 {
         let n = samples.len().min(quadrature.len());
         let [f3, f4, fa] = &samples.fractions;
+        // Slices of one length, so the loop has no bounds checks.
+        let (cells, quadrature) = (&samples.cell[..n], &quadrature[..n]);
+        let (f3, f4, fa) = (&f3[..n], &f4[..n], &fa[..n]);
         let mut total = 0.0;
         for k in 0..n {
-            let Some(corners) = self.cell_torques.get(samples.cell[k] as usize) else {
+            let Some(corners) = self.cell_torques.get(cells[k] as usize) else {
                 continue;
             };
             let out = corner_sum(corners, corner_weights([f3[k], f4[k], fa[k]]));
@@ -338,7 +343,7 @@ impl CostGrid {
         total
     }
 
-    /// What the cell of located sample `k` allows, and the sample as [`CostGrid::locate`] gives
+    /// What the cell of located sample `k` allows, and the sample as `locate` gives
     /// it (its corner weights are formed only for a [`CellState::Check`] cell, the only one
     /// whose indicators are read; `None` for `k` out of range).
     #[inline(always)]
@@ -355,21 +360,15 @@ impl CostGrid {
         } else {
             [0.0; 8]
         };
-        Some((
-            state,
-            Located {
-                cell,
-                entry,
-                weights,
-            },
-        ))
+        Some((state, Located { entry, weights }))
     }
 
     /// The weighted sum of squared torques `sum_i w_i tau_i^2` at a located query (a cell that
     /// is not [`CellState::NotOk`]; 0 for a cell index out of range, which `locate` never gives).
     #[inline(always)]
-    pub(super) fn torque_square_sum(&self, located: &Located) -> f64 {
-        let Some(corners) = self.cell_torques.get(located.cell) else {
+    #[cfg(test)]
+    pub(super) fn torque_square_sum(&self, cell: usize, located: &Located) -> f64 {
+        let Some(corners) = self.cell_torques.get(cell) else {
             return 0.0;
         };
         let out = corner_sum(corners, located.weights);

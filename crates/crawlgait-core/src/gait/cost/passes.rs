@@ -113,15 +113,15 @@ impl CostModel {
     /// 1. the angles and alpha's rate at every sample (for [`Seed12`](crate::gait::spline::Seed12)
     ///    and [`Code9`](crate::gait::spline::Code9) from cubic weights precomputed at the sample
     ///    times, bit-identical to [`Parameterization::sample_into`]);
-    /// 2. whether any range or rate indicator is on anywhere. If one is (an infeasible
-    ///    candidate), every sample goes through the general per-sample path and the rest is
-    ///    skipped;
+    /// 2. whether any range or rate indicator is on anywhere (an infeasible candidate);
     /// 3. every sample located on the grid;
     /// 4. the torque cost, one pass without branches;
-    /// 5. the indicators of the samples whose cell is not safe.
+    /// 5. the indicators: of the samples whose cell is not safe, or, if a range or rate
+    ///    indicator is on somewhere, of every sample.
     ///
-    /// Both paths give the same bits (tested): the same per-sample values, added in the same
-    /// order.
+    /// The same bits as taking every sample on its own through every test, in the order of
+    /// [`CostModel::evaluate_reference`] (unit-tested against that per-sample path): the same
+    /// per-sample values, added in the same order.
     pub fn evaluate(&self, params: &[f64], scratch: &mut CostScratch) -> Result<CostBreakdown> {
         let n = self.times.len();
         if scratch.len() != n {
@@ -134,9 +134,7 @@ impl CostModel {
         self.sample_angles(params, scratch)?;
         let [theta3, theta4, alpha] = &scratch.angles;
         let angles = [theta3.as_slice(), theta4.as_slice(), alpha.as_slice()];
-        if self.any_range_indicator(angles, &scratch.alpha_rate) {
-            return Ok(self.evaluate_per_sample(angles, &scratch.alpha_rate));
-        }
+        let any_range = self.any_range_indicator(angles, &scratch.alpha_rate);
         let cells = &mut scratch.cells;
         self.fast.locate_samples(angles, cells);
         let mut sums = Sums {
@@ -147,11 +145,20 @@ impl CostModel {
             let Some((state, located)) = self.fast.sample(cells, k) else {
                 break;
             };
-            if state == kernel::CellState::Safe {
+            // With no range or rate indicator on anywhere, the excess starts at zero, as in
+            // `add_sample`, and a safe cell has nothing to add.
+            let (mut excess, mut violated) = match (any_range, angles_at(angles, k)) {
+                (true, Some(sample)) => self.add_range_indicators(
+                    &mut sums.violations,
+                    sample,
+                    scratch.alpha_rate.get(k).copied().unwrap_or(f64::NAN),
+                    weight,
+                ),
+                _ => (0.0, false),
+            };
+            if state == kernel::CellState::Safe && !violated {
                 continue;
             }
-            // No range or rate indicator is on: the excess starts at zero, as in `add_sample`.
-            let (mut excess, mut violated) = (0.0, false);
             self.add_cell_indicators(
                 &mut sums.violations,
                 state,
@@ -167,8 +174,9 @@ impl CostModel {
         Ok(self.breakdown(sums.torque_cost, sums.violations, sums.measure))
     }
 
-    /// The general path of [`CostModel::evaluate`]: every sample on its own, with every
-    /// indicator.
+    /// [`CostModel::evaluate`] one sample at a time, with every indicator: what the passes are
+    /// tested against.
+    #[cfg(test)]
     pub(super) fn evaluate_per_sample(
         &self,
         angles: [&[f64]; 3],
@@ -231,11 +239,41 @@ impl CostModel {
         any
     }
 
-    /// One sample of the general path: the same indicators, in the same order, as
-    /// [`CostModel::evaluate_reference`].
-    #[inline(always)]
+    /// One sample of [`CostModel::evaluate_per_sample`]: the same indicators, in the same order,
+    /// as [`CostModel::evaluate_reference`].
+    #[cfg(test)]
     fn add_sample(&self, sums: &mut Sums, angles: [f64; 3], alpha_rate: f64, weight: f64) {
         let [t3, t4, a] = angles;
+        let (mut excess, mut violated) =
+            self.add_range_indicators(&mut sums.violations, angles, alpha_rate, weight);
+        let (state, cell, located) = self.fast.locate(t3, t4, a);
+        if state != kernel::CellState::NotOk {
+            sums.torque_cost += weight * self.fast.torque_square_sum(cell, &located);
+        }
+        self.add_cell_indicators(
+            &mut sums.violations,
+            state,
+            &located,
+            weight,
+            &mut excess,
+            &mut violated,
+        );
+        if violated {
+            sums.measure += weight * excess;
+        }
+    }
+
+    /// The range and rate indicators of one sample (the tests of [`CostModel::evaluate_reference`],
+    /// in its order): adds their times to `v`, and returns the sample's excess so far and
+    /// whether one is on.
+    #[inline(always)]
+    fn add_range_indicators(
+        &self,
+        v: &mut Violations,
+        [t3, t4, a]: [f64; 3],
+        alpha_rate: f64,
+        weight: f64,
+    ) -> (f64, bool) {
         let tol = RANGE_TOLERANCE;
         let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
         let [a_low, a_high] = self.alpha_range;
@@ -248,7 +286,6 @@ impl CostModel {
         let mut violated = false;
         // One branch for the usual case (no range or rate indicator on).
         if (e3 > tol) | (e4 > tol) | (ea > tol) | (alpha_rate >= 0.0) {
-            let v = &mut sums.violations;
             if e3 > tol {
                 v.theta3_range_s += weight;
                 excess += e3;
@@ -267,21 +304,7 @@ impl CostModel {
             }
             violated = true;
         }
-        let (state, located) = self.fast.locate(t3, t4, a);
-        if state != kernel::CellState::NotOk {
-            sums.torque_cost += weight * self.fast.torque_square_sum(&located);
-        }
-        self.add_cell_indicators(
-            &mut sums.violations,
-            state,
-            &located,
-            weight,
-            &mut excess,
-            &mut violated,
-        );
-        if violated {
-            sums.measure += weight * excess;
-        }
+        (excess, violated)
     }
 
     /// The indicators a sample's cell decides: no torque (a cell that is not Ok), and for a
@@ -325,4 +348,10 @@ impl CostModel {
             }
         }
     }
+}
+
+/// The angles of sample `k` (`None` past the end).
+#[inline(always)]
+fn angles_at([theta3, theta4, alpha]: [&[f64]; 3], k: usize) -> Option<[f64; 3]> {
+    Some([*theta3.get(k)?, *theta4.get(k)?, *alpha.get(k)?])
 }

@@ -1,5 +1,5 @@
-//! The fast passes of [`CostModel::evaluate`] against its general per-sample path: the same
-//! bits, whichever path a gait takes. (The fast kernel against the straightforward reference,
+//! The passes of [`CostModel::evaluate`] against a per-sample evaluation in the reference's
+//! order: the same bits, with or without a range or rate indicator on. (The fast kernel against the straightforward reference,
 //! to rounding, is tested in `tests/cost.rs`.)
 
 use std::sync::OnceLock;
@@ -136,7 +136,7 @@ fn assert_paths_agree(cost: &CostModel, params: &[f64]) -> (bool, [bool; 3]) {
     let fast_path = !cost.any_range_indicator(angles, &scratch.alpha_rate);
     let mut states = [false; 3];
     for ((&t3, &t4), &a) in theta3.iter().zip(theta4).zip(alpha) {
-        let (state, _) = cost.fast.locate(t3, t4, a);
+        let (state, _, _) = cost.fast.locate(t3, t4, a);
         states[match state {
             CellState::NotOk => 0,
             CellState::Safe => 1,
@@ -165,7 +165,7 @@ fn the_nominal_gait_takes_the_fast_passes_through_every_cell_state_with_the_same
 }
 
 #[test]
-fn a_gait_beyond_the_table_takes_the_general_path_with_the_same_bits() {
+fn a_gait_beyond_the_table_checks_every_sample_with_the_same_bits() {
     let cost = &costs()[0];
     let params = cost
         .parameterization
