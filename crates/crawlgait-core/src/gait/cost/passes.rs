@@ -147,7 +147,7 @@ impl CostModel {
             };
             // With no range or rate indicator on anywhere, the excess starts at zero, as in
             // `add_sample`, and a safe cell has nothing to add.
-            let (mut excess, mut violated) = match (any_range, angles_at(angles, k)) {
+            let (excess, violated) = match (any_range, angles_at(angles, k)) {
                 (true, Some(sample)) => self.add_range_indicators(
                     &mut sums.violations,
                     sample,
@@ -159,17 +159,7 @@ impl CostModel {
             if state == kernel::CellState::Safe && !violated {
                 continue;
             }
-            self.add_cell_indicators(
-                &mut sums.violations,
-                state,
-                &located,
-                weight,
-                &mut excess,
-                &mut violated,
-            );
-            if violated {
-                sums.measure += weight * excess;
-            }
+            self.finish_sample(&mut sums, state, &located, weight, excess, violated);
         }
         Ok(self.breakdown(sums.torque_cost, sums.violations, sums.measure))
     }
@@ -244,23 +234,13 @@ impl CostModel {
     #[cfg(test)]
     fn add_sample(&self, sums: &mut Sums, angles: [f64; 3], alpha_rate: f64, weight: f64) {
         let [t3, t4, a] = angles;
-        let (mut excess, mut violated) =
+        let (excess, violated) =
             self.add_range_indicators(&mut sums.violations, angles, alpha_rate, weight);
         let (state, cell, located) = self.fast.locate(t3, t4, a);
         if state != kernel::CellState::NotOk {
             sums.torque_cost += weight * self.fast.torque_square_sum(cell, &located);
         }
-        self.add_cell_indicators(
-            &mut sums.violations,
-            state,
-            &located,
-            weight,
-            &mut excess,
-            &mut violated,
-        );
-        if violated {
-            sums.measure += weight * excess;
-        }
+        self.finish_sample(sums, state, &located, weight, excess, violated);
     }
 
     /// The range and rate indicators of one sample (the tests of [`CostModel::evaluate_reference`],
@@ -307,24 +287,26 @@ impl CostModel {
         (excess, violated)
     }
 
-    /// The indicators a sample's cell decides: no torque (a cell that is not Ok), and for a
-    /// cell that must check them, hip height, joint limits and body in the floor. Adds their
-    /// times to `v` and their excesses to `excess`, and sets `violated` if one is on.
+    /// The end of one sample: the indicators its cell decides (no torque for a cell that is not
+    /// Ok; hip height, joint limits and body in the floor for a cell that must check them),
+    /// added to the sample's `excess` and `violated` so far (from its range and rate
+    /// indicators), then the sample's term of the violation measure.
     #[inline(always)]
-    fn add_cell_indicators(
+    fn finish_sample(
         &self,
-        v: &mut Violations,
+        sums: &mut Sums,
         state: kernel::CellState,
         located: &kernel::Located,
         weight: f64,
-        excess: &mut f64,
-        violated: &mut bool,
+        mut excess: f64,
+        mut violated: bool,
     ) {
+        let v = &mut sums.violations;
         match state {
             kernel::CellState::NotOk => {
                 v.no_torque_s += weight;
-                *excess += 1.0;
-                *violated = true;
+                excess += 1.0;
+                violated = true;
             }
             kernel::CellState::Safe => {}
             kernel::CellState::Check => {
@@ -332,20 +314,23 @@ impl CostModel {
                 let below = self.hip_threshold_m - hip;
                 if below > 0.0 {
                     v.hip_height_s += weight;
-                    *excess += below;
-                    *violated = true;
+                    excess += below;
+                    violated = true;
                 }
                 if self.settings.joint_limits && margin < -INDICATOR_TOLERANCE {
                     v.joint_limits_s += weight;
-                    *excess -= margin;
-                    *violated = true;
+                    excess -= margin;
+                    violated = true;
                 }
                 if lowest < -INDICATOR_TOLERANCE {
                     v.body_in_floor_s += weight;
-                    *excess -= lowest;
-                    *violated = true;
+                    excess -= lowest;
+                    violated = true;
                 }
             }
+        }
+        if violated {
+            sums.measure += weight * excess;
         }
     }
 }
