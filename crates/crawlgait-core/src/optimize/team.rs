@@ -212,9 +212,9 @@ impl<P: Problem> Shared<'_, P> {
 
     /// The helper loop; leaves `live` decremented exactly once when it returns.
     fn serve(&self) {
-        let mut scratch = lock(&self.scratches)
-            .pop()
-            .unwrap_or_else(|| self.problem.scratch());
+        // The lock is released before `scratch()` (user code) runs.
+        let reused = lock(&self.scratches).pop();
+        let mut scratch = reused.unwrap_or_else(|| self.problem.scratch());
         // Run on the caller's own thread (rayon let it pick this job up while it waited): help
         // with the current job only, since the caller cannot publish another until we return.
         let on_caller_thread = thread::current().id() == self.caller;

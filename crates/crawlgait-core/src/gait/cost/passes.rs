@@ -131,6 +131,7 @@ impl CostModel {
                 actual: scratch.len(),
             });
         }
+        ensure_finite_parameters(params)?;
         self.sample_angles(params, scratch)?;
         let [theta3, theta4, alpha] = &scratch.angles;
         let angles = [theta3.as_slice(), theta4.as_slice(), alpha.as_slice()];
@@ -339,4 +340,17 @@ impl CostModel {
 #[inline(always)]
 fn angles_at([theta3, theta4, alpha]: [&[f64]; 3], k: usize) -> Option<[f64; 3]> {
     Some([*theta3.get(k)?, *theta4.get(k)?, *alpha.get(k)?])
+}
+
+/// [`Error::NonFinite`] for the first parameter that is NaN or infinite: a NaN angle would be
+/// clamped onto the grid's first node and, with no range indicator able to see it, scored as a
+/// feasible gait.
+pub(super) fn ensure_finite_parameters(params: &[f64]) -> Result<()> {
+    match params.iter().position(|p| !p.is_finite()) {
+        Some(k) => Err(Error::NonFinite {
+            field: format!("gait parameter {k}"),
+            value: params[k],
+        }),
+        None => Ok(()),
+    }
 }

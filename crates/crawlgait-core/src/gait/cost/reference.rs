@@ -16,6 +16,7 @@ impl CostModel {
         params: &[f64],
         scratch: &mut CostScratch,
     ) -> Result<CostBreakdown> {
+        super::passes::ensure_finite_parameters(params)?;
         let samples = &mut scratch.samples;
         self.parameterization
             .sample_into(params, &self.times, samples)?;

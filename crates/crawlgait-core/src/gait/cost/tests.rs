@@ -174,6 +174,32 @@ fn a_gait_beyond_the_table_checks_every_sample_with_the_same_bits() {
     assert!(!fast_path);
 }
 
+#[test]
+fn a_non_finite_parameter_is_an_error_not_a_feasible_gait() {
+    let cost = &costs()[0];
+    let nominal = cost
+        .parameterization
+        .nominal_parameters(deg_to_rad(NOMINAL_DEG.0), deg_to_rad(NOMINAL_DEG.1));
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for k in [0, 5, 11] {
+            let mut params = nominal.clone();
+            params[k] = bad;
+            let mut scratch = cost.scratch();
+            for result in [
+                cost.evaluate(&params, &mut scratch),
+                cost.evaluate_reference(&params, &mut scratch),
+            ] {
+                match result {
+                    Err(crate::Error::NonFinite { field, .. }) => {
+                        assert_eq!(field, format!("gait parameter {k}"));
+                    }
+                    other => panic!("parameter {k} = {bad}: {other:?}"),
+                }
+            }
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
