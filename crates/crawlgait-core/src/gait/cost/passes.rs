@@ -146,8 +146,8 @@ impl CostModel {
             let Some((state, located)) = self.fast.sample(cells, k) else {
                 break;
             };
-            // With no range or rate indicator on anywhere, the excess starts at zero, as in
-            // `add_sample`, and a safe cell has nothing to add.
+            // With no range or rate indicator on anywhere, the excess starts at zero, as in the
+            // per-sample path, and a safe cell has nothing to add.
             let (excess, violated) = match (any_range, angles_at(angles, k)) {
                 (true, Some(sample)) => self.add_range_indicators(
                     &mut sums.violations,
@@ -212,22 +212,33 @@ impl CostModel {
     }
 
     /// Pass 2 of [`CostModel::evaluate`]: whether any sample has a range or rate indicator on
-    /// (or a NaN angle or rate), by the tests of [`CostModel::add_sample`].
+    /// (or a NaN angle or rate), by the tests of [`CostModel::add_range_indicators`].
     pub(super) fn any_range_indicator(&self, angles: [&[f64]; 3], alpha_rate: &[f64]) -> bool {
         let tol = RANGE_TOLERANCE;
-        let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
-        let [a_low, a_high] = self.alpha_range;
-        let larger = |x: f64, y: f64| if x > y { x } else { y };
         let [theta3, theta4, alpha] = angles;
         let mut any = false;
         for (((&t3, &t4), &a), &rate) in theta3.iter().zip(theta4).zip(alpha).zip(alpha_rate) {
-            let inside = (larger(t3_low - t3, t3 - t3_high) <= tol)
-                & (larger(t4_low - t4, t4 - t4_high) <= tol)
-                & (larger(a_low - a, a - a_high) <= tol)
-                & (rate < 0.0);
+            let [e3, e4, ea] = self.range_excesses([t3, t4, a]);
+            let inside = (e3 <= tol) & (e4 <= tol) & (ea <= tol) & (rate < 0.0);
             any |= !inside;
         }
         any
+    }
+
+    /// How far theta3, theta4 and alpha lie beyond their ranges (rad; negative inside, NaN for
+    /// a NaN angle): what both the range test of pass 2 and [`CostModel::add_range_indicators`]
+    /// compare with the tolerance.
+    #[inline(always)]
+    fn range_excesses(&self, [t3, t4, a]: [f64; 3]) -> [f64; 3] {
+        let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
+        let [a_low, a_high] = self.alpha_range;
+        // `if x > y { x } else { y }` equals f64::max here (both operands are NaN together).
+        let larger = |x: f64, y: f64| if x > y { x } else { y };
+        [
+            larger(t3_low - t3, t3 - t3_high),
+            larger(t4_low - t4, t4 - t4_high),
+            larger(a_low - a, a - a_high),
+        ]
     }
 
     /// One sample of [`CostModel::evaluate_per_sample`]: the same indicators, in the same order,
@@ -251,18 +262,12 @@ impl CostModel {
     fn add_range_indicators(
         &self,
         v: &mut Violations,
-        [t3, t4, a]: [f64; 3],
+        angles: [f64; 3],
         alpha_rate: f64,
         weight: f64,
     ) -> (f64, bool) {
         let tol = RANGE_TOLERANCE;
-        let [[t3_low, t3_high], [t4_low, t4_high]] = self.table_ranges_rad;
-        let [a_low, a_high] = self.alpha_range;
-        // `if x > y { x } else { y }` equals f64::max here (both operands are NaN together).
-        let larger = |x: f64, y: f64| if x > y { x } else { y };
-        let e3 = larger(t3_low - t3, t3 - t3_high);
-        let e4 = larger(t4_low - t4, t4 - t4_high);
-        let ea = larger(a_low - a, a - a_high);
+        let [e3, e4, ea] = self.range_excesses(angles);
         let mut excess = 0.0;
         let mut violated = false;
         // One branch for the usual case (no range or rate indicator on).
