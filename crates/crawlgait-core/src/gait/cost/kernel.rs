@@ -9,7 +9,11 @@
 //! * per cell, the 8 corners' torques are stored together (256 bytes, one contiguous read per
 //!   sample, no per-corner index arithmetic or bounds checks), scaled by `sqrt(w_i)` so the
 //!   weighted sum of squares `sum_i w_i tau_i^2` is a plain sum of squares;
-//! * the 8 corner weights are computed once per query and shared by every channel;
+//! * the torques are stored as the 8 coefficients of the trilinear polynomial in the cell's
+//!   fractions `(x, y, z)` (`c0 + c1 x + c2 y + c3 z + c4 xy + c5 xz + c6 yz + c7 xyz`, formed
+//!   from the corners when the grid is built), so a query forms 4 products of its fractions
+//!   instead of 8 corner weights (3 subtractions and 12 products), and adds 7 terms instead of
+//!   8; the indicators keep the corner form, whose convexity the safe cells rely on;
 //! * a cell whose 8 corners all clear every indicator threshold (by 1e-9) is marked safe: no
 //!   indicator can turn on inside it (trilinear values lie between the corners'), so only the
 //!   torques are interpolated there. The other Ok cells keep their 8 corners' indicator channels
@@ -85,7 +89,8 @@ impl ClampedAxis {
         // adding and subtracting 2^52 rounds it to the nearest integer; one down if that is
         // above t gives the floor.
         let nearest = (t + ROUND_TO_INTEGER) - ROUND_TO_INTEGER;
-        let floor = if nearest > t { nearest - 1.0 } else { nearest };
+        // (A subtraction of a masked 1 rather than a select, which SSE2 has no instruction for.)
+        let floor = nearest - if nearest > t { 1.0 } else { 0.0 };
         // The last node belongs to the last cell (fraction 1).
         let i = if floor < self.last_cell_float {
             floor
@@ -116,9 +121,10 @@ pub(super) struct Located {
 /// The cost's channels on the grid, with per-cell flags (see the module documentation).
 #[derive(Debug, Clone)]
 pub(super) struct CostGrid {
-    /// Per cell, the 8 corners' torques (in [`CORNERS`] order) scaled by the square root of
-    /// their cost weights, so the weighted sum of squares is a plain sum of squares and each
-    /// sample reads one contiguous 256-byte block.
+    /// Per cell, the 8 coefficients of the torques' trilinear polynomial (see
+    /// [`monomial_coefficients`]), scaled by the square root of their cost weights, so the
+    /// weighted sum of squares is a plain sum of squares and each sample reads one contiguous
+    /// 256-byte block.
     cell_torques: Vec<[[f64; TORQUES]; 8]>,
     /// The 8 corners' indicator channels of each cell that must check them (the others never
     /// read them), indexed by the cell's entry in `cells` minus [`CELL_CHECK`].
@@ -140,6 +146,10 @@ pub(super) struct CostGrid {
 pub(super) struct SampleCells {
     cell: Vec<u32>,
     fractions: [Vec<f64>; 3],
+    /// The samples whose cell is not [`CellState::Safe`], in sample order: the first
+    /// `not_safe_count` slots, written by [`CostGrid::torque_cost`].
+    not_safe: Vec<u32>,
+    not_safe_count: usize,
 }
 
 impl SampleCells {
@@ -148,7 +158,15 @@ impl SampleCells {
         SampleCells {
             cell: vec![0; samples],
             fractions: std::array::from_fn(|_| vec![0.0; samples]),
+            not_safe: vec![0; samples],
+            not_safe_count: 0,
         }
+    }
+
+    /// The samples whose cell is not [`CellState::Safe`], in sample order (as of the last
+    /// [`CostGrid::torque_cost`]).
+    pub(super) fn not_safe(&self) -> &[u32] {
+        self.not_safe.get(..self.not_safe_count).unwrap_or(&[])
     }
 
     /// The number of sample slots.
@@ -234,7 +252,11 @@ impl CostGrid {
                     }
                     // A cell that is not Ok keeps zero torques, so that a loop over samples may
                     // add its (zero) contribution without a branch.
-                    cell_torques.push(if all_ok { corners } else { [[0.0; TORQUES]; 8] });
+                    cell_torques.push(if all_ok {
+                        monomial_coefficients(&corners)
+                    } else {
+                        [[0.0; TORQUES]; 8]
+                    });
                     cells.push(match (all_ok, safe) {
                         (false, _) => CELL_NOT_OK,
                         (true, true) => CELL_SAFE,
@@ -290,7 +312,7 @@ impl CostGrid {
         theta3: f64,
         theta4: f64,
         alpha: f64,
-    ) -> (CellState, usize, Located) {
+    ) -> (CellState, usize, [f64; 3], Located) {
         let (cell, fractions) = self.cell_and_fractions(theta3, theta4, alpha);
         let cell = float_to_index(cell) as usize;
         let (state, entry) = self.state(cell);
@@ -298,7 +320,7 @@ impl CostGrid {
             entry,
             weights: corner_weights(fractions),
         };
-        (state, cell, located)
+        (state, cell, fractions, located)
     }
 
     /// Locates every sample `(theta3[k], theta4[k], alpha[k])` into `out` (the cells and
@@ -324,22 +346,33 @@ impl CostGrid {
     /// `sum_k quadrature[k] * c_tau(sample k)` over the located samples, in sample order: the
     /// same sum, bit for bit, as adding `torque_square_sum` of each sample whose
     /// cell is not [`CellState::NotOk`] (such a cell holds zero torques, so its sample adds
-    /// +0). One pass without branches on the cell state.
-    pub(super) fn torque_cost(&self, samples: &SampleCells, quadrature: &[f64]) -> f64 {
+    /// +0). One pass without branches on the cell state, which also lists the samples whose
+    /// cell is not [`CellState::Safe`] (see [`SampleCells::not_safe`]).
+    pub(super) fn torque_cost(&self, samples: &mut SampleCells, quadrature: &[f64]) -> f64 {
         let n = samples.len().min(quadrature.len());
         let [f3, f4, fa] = &samples.fractions;
         // Slices of one length, so the loop has no bounds checks.
         let (cells, quadrature) = (&samples.cell[..n], &quadrature[..n]);
         let (f3, f4, fa) = (&f3[..n], &f4[..n], &fa[..n]);
+        let not_safe = &mut samples.not_safe[..n];
+        let mut not_safe_count = 0;
         let mut total = 0.0;
         for k in 0..n {
-            let Some(corners) = self.cell_torques.get(cells[k] as usize) else {
+            let cell = cells[k] as usize;
+            // Written unconditionally, kept only if the cell is not safe (no branch); the
+            // count never passes k, so the slot exists.
+            if let Some(slot) = not_safe.get_mut(not_safe_count) {
+                *slot = k as u32;
+            }
+            not_safe_count += usize::from(self.cells.get(cell) != Some(&CELL_SAFE));
+            let Some(corners) = self.cell_torques.get(cell) else {
                 continue;
             };
-            let out = corner_sum(corners, corner_weights([f3[k], f4[k], fa[k]]));
+            let out = polynomial(corners, [f3[k], f4[k], fa[k]]);
             total += quadrature[k]
                 * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]);
         }
+        samples.not_safe_count = not_safe_count;
         total
     }
 
@@ -363,15 +396,16 @@ impl CostGrid {
         Some((state, Located { entry, weights }))
     }
 
-    /// The weighted sum of squared torques `sum_i w_i tau_i^2` at a located query (a cell that
-    /// is not [`CellState::NotOk`]; 0 for a cell index out of range, which `locate` never gives).
+    /// The weighted sum of squared torques `sum_i w_i tau_i^2` at the fractions `fractions` of
+    /// cell `cell` (a cell that is not [`CellState::NotOk`]; 0 for a cell index out of range,
+    /// which `locate` never gives).
     #[inline(always)]
     #[cfg(test)]
-    pub(super) fn torque_square_sum(&self, cell: usize, located: &Located) -> f64 {
-        let Some(corners) = self.cell_torques.get(cell) else {
+    pub(super) fn torque_square_sum(&self, cell: usize, fractions: [f64; 3]) -> f64 {
+        let Some(coefficients) = self.cell_torques.get(cell) else {
             return 0.0;
         };
-        let out = corner_sum(corners, located.weights);
+        let out = polynomial(coefficients, fractions);
         out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]
     }
 
@@ -408,6 +442,50 @@ fn corner_weights([f3, f4, fa]: [f64; 3]) -> [f64; 8] {
     ]
 }
 
+/// The coefficients of the trilinear interpolant of `corners` (in [`CORNERS`] order) as a
+/// polynomial in the fractions `(x, y, z)` along theta3, theta4 and alpha: `[c0, cx, cy, cz,
+/// cxy, cxz, cyz, cxyz]`, per lane, for [`polynomial`]. Equal to the corner form at every point
+/// up to rounding (the coefficients are differences of the corners).
+fn monomial_coefficients<const N: usize>(corners: &[[f64; N]; 8]) -> [[f64; N]; 8] {
+    let mut c = [[0.0; N]; 8];
+    for lane in 0..N {
+        let v = corners.map(|corner| corner[lane]);
+        // v[d3 * 4 + d4 * 2 + da], as CORNERS orders them.
+        let (v000, v001, v010, v011) = (v[0], v[1], v[2], v[3]);
+        let (v100, v101, v110, v111) = (v[4], v[5], v[6], v[7]);
+        let terms = [
+            v000,
+            v100 - v000,
+            v010 - v000,
+            v001 - v000,
+            (v110 - v100) - (v010 - v000),
+            (v101 - v100) - (v001 - v000),
+            (v011 - v010) - (v001 - v000),
+            ((v111 - v110) - (v101 - v100)) - ((v011 - v010) - (v001 - v000)),
+        ];
+        for (slot, term) in c.iter_mut().zip(terms) {
+            slot[lane] = term;
+        }
+    }
+    c
+}
+
+/// The trilinear polynomial with coefficients `c` (from [`monomial_coefficients`]) at the
+/// fractions `[x, y, z]`, per lane: `c0 + cx x + cy y + cz z + cxy xy + cxz xz + cyz yz +
+/// cxyz xyz`, added left to right.
+#[inline(always)]
+fn polynomial<const N: usize>(c: &[[f64; N]; 8], [x, y, z]: [f64; 3]) -> [f64; N] {
+    let xy = x * y;
+    let monomials = [x, y, z, xy, x * z, y * z, xy * z];
+    let mut out = c[0];
+    for (coefficient, m) in c[1..].iter().zip(monomials) {
+        for lane in 0..N {
+            out[lane] += m * coefficient[lane];
+        }
+    }
+    out
+}
+
 /// `sum_k weights[k] * corners[k]`, per lane.
 #[inline(always)]
 fn corner_sum<const N: usize>(corners: &[[f64; N]; 8], weights: [f64; 8]) -> [f64; N] {
@@ -431,3 +509,93 @@ const CORNERS: [(usize, usize, usize); 8] = [
     (1, 1, 0),
     (1, 1, 1),
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::{CORNERS, corner_sum, corner_weights, monomial_coefficients, polynomial};
+    use proptest::prelude::*;
+
+    /// Exact equality (these hand-solved values are dyadic, so no rounding is involved).
+    fn assert_same(a: f64, b: f64, what: &str) {
+        assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a} vs {b}");
+    }
+
+    /// 8 corners of 4 lanes from 32 values.
+    fn corners_from(values: &[f64]) -> [[f64; 4]; 8] {
+        std::array::from_fn(|k| std::array::from_fn(|lane| values[4 * k + lane]))
+    }
+
+    #[test]
+    fn the_polynomial_of_a_hand_solved_cell() {
+        // Lane 0: v = 1 + 2x + 3y + 4z + 5xy + 6xz + 7yz + 8xyz at the corners, so the
+        // coefficients are exactly 1..=8; lane 1: a constant; lanes 2, 3: x and xyz alone.
+        let corners = CORNERS.map(|(d3, d4, da)| {
+            let (x, y, z) = (d3 as f64, d4 as f64, da as f64);
+            [
+                1.0 + 2.0 * x
+                    + 3.0 * y
+                    + 4.0 * z
+                    + 5.0 * x * y
+                    + 6.0 * x * z
+                    + 7.0 * y * z
+                    + 8.0 * x * y * z,
+                -2.5,
+                x,
+                x * y * z,
+            ]
+        });
+        let c = monomial_coefficients(&corners);
+        for (k, coefficient) in c.iter().enumerate() {
+            assert_same(
+                coefficient[0],
+                (k + 1) as f64,
+                &format!("coefficient {k} lane 0"),
+            );
+            assert_same(
+                coefficient[1],
+                if k == 0 { -2.5 } else { 0.0 },
+                &format!("coefficient {k} lane 1"),
+            );
+            assert_same(
+                coefficient[2],
+                if k == 1 { 1.0 } else { 0.0 },
+                &format!("coefficient {k} lane 2"),
+            );
+            assert_same(
+                coefficient[3],
+                if k == 7 { 1.0 } else { 0.0 },
+                &format!("coefficient {k} lane 3"),
+            );
+        }
+        let [v, constant, x, xyz] = polynomial(&c, [0.5, 0.25, 0.75]);
+        let expected = 1.0 + 1.0 + 0.75 + 3.0 + 0.625 + 2.25 + 1.3125 + 8.0 * 0.5 * 0.25 * 0.75;
+        assert_same(v, expected, "v");
+        assert_same(constant, -2.5, "constant");
+        assert_same(x, 0.5, "x");
+        assert_same(xyz, 0.5 * 0.25 * 0.75, "xyz");
+    }
+
+    proptest! {
+        /// The polynomial form is the trilinear interpolant of the corners: equal to the corner
+        /// form up to rounding everywhere in the cell, and to each corner at the corners.
+        #[test]
+        fn the_polynomial_equals_the_corner_form(
+            values in prop::collection::vec(-100.0..100.0_f64, 32),
+            fractions in prop::array::uniform3(0.0..=1.0_f64),
+        ) {
+            let corners = corners_from(&values);
+            let c = monomial_coefficients(&corners);
+            let scale = values.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+            let by_corners = corner_sum(&corners, corner_weights(fractions));
+            for (p, q) in polynomial(&c, fractions).iter().zip(by_corners) {
+                prop_assert!((p - q).abs() <= 64.0 * f64::EPSILON * scale, "{p} vs {q}");
+            }
+            for ((d3, d4, da), corner) in CORNERS.into_iter().zip(&corners) {
+                let at = polynomial(&c, [d3 as f64, d4 as f64, da as f64]);
+                for (p, q) in at.iter().zip(corner) {
+                    prop_assert!((p - q).abs() <= 64.0 * f64::EPSILON * scale, "{p} vs {q}");
+                }
+            }
+        }
+    }
+}

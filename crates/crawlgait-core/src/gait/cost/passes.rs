@@ -48,11 +48,16 @@ impl SampleWeights {
     }
 }
 
-/// `out[s] = columns[0][s] c[0] + columns[1][s] c[1] + columns[2][s] c[2] + columns[3][s] c[3]`,
-/// left to right, for every sample `s`.
+/// `out[a][s] = columns[0][s] c[a][0] + columns[1][s] c[a][1] + columns[2][s] c[a][2] +
+/// columns[3][s] c[a][3]`, left to right, for every sample `s` of each of the `A` outputs `a`
+/// (one loop, so the columns are read once for all outputs).
 #[inline(always)]
-fn combine_columns(columns: &[Vec<f64>; 4], c: &[f64; 4], out: &mut [f64]) {
-    let n = out.len();
+fn combine_columns<const A: usize>(
+    columns: &[Vec<f64>; 4],
+    c: [&[f64; 4]; A],
+    out: [&mut [f64]; A],
+) {
+    let n = out.iter().map(|o| o.len()).min().unwrap_or(0);
     let (Some(w0), Some(w1), Some(w2), Some(w3)) = (
         columns[0].get(..n),
         columns[1].get(..n),
@@ -61,8 +66,13 @@ fn combine_columns(columns: &[Vec<f64>; 4], c: &[f64; 4], out: &mut [f64]) {
     ) else {
         return;
     };
+    let mut out = out.map(|o| &mut o[..n]);
     for s in 0..n {
-        out[s] = w0[s] * c[0] + w1[s] * c[1] + w2[s] * c[2] + w3[s] * c[3];
+        // Read once: the stores below could alias the columns as far as the compiler knows.
+        let w = [w0[s], w1[s], w2[s], w3[s]];
+        for (o, c) in out.iter_mut().zip(c) {
+            o[s] = w[0] * c[0] + w[1] * c[1] + w[2] * c[2] + w[3] * c[3];
+        }
     }
 }
 
@@ -115,9 +125,10 @@ impl CostModel {
     ///    times, bit-identical to [`Parameterization::sample_into`]);
     /// 2. whether any range or rate indicator is on anywhere (an infeasible candidate);
     /// 3. every sample located on the grid;
-    /// 4. the torque cost, one pass without branches;
-    /// 5. the indicators: of the samples whose cell is not safe, or, if a range or rate
-    ///    indicator is on somewhere, of every sample.
+    /// 4. the torque cost, one pass without branches, which also lists the samples whose cell
+    ///    is not safe;
+    /// 5. the indicators: of the listed samples, or, if a range or rate indicator is on
+    ///    somewhere, of every sample.
     ///
     /// The same bits as taking every sample on its own through every test, in the order of
     /// [`CostModel::evaluate_reference`] (unit-tested against that per-sample path): the same
@@ -142,25 +153,37 @@ impl CostModel {
             torque_cost: self.fast.torque_cost(cells, &self.quadrature),
             ..Sums::default()
         };
-        for (k, &weight) in self.quadrature.iter().enumerate() {
-            let Some((state, located)) = self.fast.sample(cells, k) else {
-                break;
-            };
-            // With no range or rate indicator on anywhere, the excess starts at zero, as in the
-            // per-sample path, and a safe cell has nothing to add.
-            let (excess, violated) = match (any_range, angles_at(angles, k)) {
-                (true, Some(sample)) => self.add_range_indicators(
+        if any_range {
+            for (k, &weight) in self.quadrature.iter().enumerate() {
+                let (Some((state, located)), Some(sample)) =
+                    (self.fast.sample(cells, k), angles_at(angles, k))
+                else {
+                    break;
+                };
+                let (excess, violated) = self.add_range_indicators(
                     &mut sums.violations,
                     sample,
                     scratch.alpha_rate.get(k).copied().unwrap_or(f64::NAN),
                     weight,
-                ),
-                _ => (0.0, false),
-            };
-            if state == kernel::CellState::Safe && !violated {
-                continue;
+                );
+                if state == kernel::CellState::Safe && !violated {
+                    continue;
+                }
+                self.finish_sample(&mut sums, state, &located, weight, excess, violated);
             }
-            self.finish_sample(&mut sums, state, &located, weight, excess, violated);
+        } else {
+            // With no range or rate indicator on anywhere, every excess starts at zero, as in
+            // the per-sample path, and a safe cell has nothing to add: only the samples in
+            // cells that are not safe, in sample order.
+            for &k in cells.not_safe() {
+                let k = k as usize;
+                let (Some((state, located)), Some(&weight)) =
+                    (self.fast.sample(cells, k), self.quadrature.get(k))
+                else {
+                    break;
+                };
+                self.finish_sample(&mut sums, state, &located, weight, 0.0, false);
+            }
         }
         Ok(self.breakdown(sums.torque_cost, sums.violations, sums.measure))
     }
@@ -192,10 +215,17 @@ impl CostModel {
         let n = self.times.len();
         match self.parameterization.cubic_coefficients(params)? {
             Some(c) if self.sample_weights.covers(n) => {
-                for (angle, coefficients) in scratch.angles.iter_mut().zip(&c) {
-                    combine_columns(&self.sample_weights.values, coefficients, angle);
-                }
-                combine_columns(&self.sample_weights.rates, &c[2], &mut scratch.alpha_rate);
+                let [theta3, theta4, alpha] = &mut scratch.angles;
+                combine_columns(
+                    &self.sample_weights.values,
+                    [&c[0], &c[1], &c[2]],
+                    [theta3, theta4, alpha],
+                );
+                combine_columns(
+                    &self.sample_weights.rates,
+                    [&c[2]],
+                    [&mut scratch.alpha_rate],
+                );
             }
             _ => {
                 self.parameterization
@@ -248,9 +278,9 @@ impl CostModel {
         let [t3, t4, a] = angles;
         let (excess, violated) =
             self.add_range_indicators(&mut sums.violations, angles, alpha_rate, weight);
-        let (state, cell, located) = self.fast.locate(t3, t4, a);
+        let (state, cell, fractions, located) = self.fast.locate(t3, t4, a);
         if state != kernel::CellState::NotOk {
-            sums.torque_cost += weight * self.fast.torque_square_sum(cell, &located);
+            sums.torque_cost += weight * self.fast.torque_square_sum(cell, fractions);
         }
         self.finish_sample(sums, state, &located, weight, excess, violated);
     }

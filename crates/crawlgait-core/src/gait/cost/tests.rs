@@ -136,7 +136,7 @@ fn assert_paths_agree(cost: &CostModel, params: &[f64]) -> (bool, [bool; 3]) {
     let fast_path = !cost.any_range_indicator(angles, &scratch.alpha_rate);
     let mut states = [false; 3];
     for ((&t3, &t4), &a) in theta3.iter().zip(theta4).zip(alpha) {
-        let (state, _, _) = cost.fast.locate(t3, t4, a);
+        let (state, _, _, _) = cost.fast.locate(t3, t4, a);
         states[match state {
             CellState::NotOk => 0,
             CellState::Safe => 1,
