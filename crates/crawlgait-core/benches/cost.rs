@@ -10,7 +10,7 @@
 //! count instructions instead of timing: `CRAWLGAIT_SHARED=... valgrind --tool=callgrind
 //! --collect-atstart=no --toggle-collect='criterion::bencher::Bencher*iter*' <bench binary>
 //! --bench cost_evaluation_101_samples --profile-time 1`, then divide the inclusive cost of
-//! `CostModel::evaluate` by its calls (about 29.5k instructions per evaluation, V-REP table).
+//! `CostModel::evaluate` by its calls (about 24.2k instructions per evaluation, V-REP table).
 
 use std::hint::black_box;
 use std::path::PathBuf;

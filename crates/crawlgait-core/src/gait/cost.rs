@@ -28,19 +28,22 @@
 //! bit-identical to [`Parameterization::sample_into`]); one test whether any range or rate
 //! indicator is on (if so, the gait is infeasible and every sample's indicators are checked);
 //! then locating every sample, the torque cost, and the indicators of the cells that need them, on a
-//! specialised trilinear kernel (`cost/kernel.rs`: per-cell corner blocks, torques pre-scaled by
-//! the square roots of their weights, cells whose corners all clear every indicator threshold
-//! skip the indicator channels), with the same bits as one sample at a time (unit-tested).
+//! specialised trilinear kernel (`cost/kernel.rs`: per-cell blocks of the torques' trilinear
+//! polynomial coefficients, pre-scaled by the square roots of their weights; cells whose corners
+//! all clear every indicator threshold skip the indicator channels), with the same bits as one
+//! sample at a time (unit-tested).
 //! [`CostModel::evaluate_reference`] (`cost/reference.rs`) is the straightforward evaluation
 //! through [`GridInterpolator::evaluate_clamped`]; the fast path agrees with it to 1e-12 relative
 //! in the torque cost and exactly in every indicator time (property-tested in `tests/cost.rs`).
-//! Callgrind, Seed12 grid-centre nominal gait: 27.3k instructions per evaluation on the V-REP
+//! Callgrind, Seed12 grid-centre nominal gait: 24.2k instructions per evaluation on the V-REP
 //! table, alpha -30 to -88 deg (the `cost` bench; its 5 deg cells put a quarter of the samples in
-//! cells whose indicators must be checked), and 22.5k on our own table, alpha -45 to -88 deg
-//! (`crawlgait bench`), against 29.5k and 26.3k for one loop doing everything per sample and 80k
-//! for the reference. Fewer instructions are not the point: the single loop was latency-bound
-//! (the same time at a fifth fewer instructions with AVX2), and the passes run 1.5x faster on
-//! one thread (`crawlgait bench`).
+//! cells whose indicators must be checked), and 19.0k on our own table, alpha -45 to -88 deg
+//! (`crawlgait bench`; 19.2k over its population of 200), against 29.5k and 26.3k for one loop
+//! doing everything per sample and 80k for the reference. The single loop was latency-bound
+//! (the same time at a fifth fewer instructions with AVX2); the passes are not: 19.2k
+//! instructions in 1.07 us is 18 billion a second, more than 4 a cycle at any clock this 2.6 GHz
+//! (nominal) Xeon reaches, so here fewer instructions are less time. They run 2x faster on one
+//! thread than the single loop (`crawlgait bench`).
 
 use serde::{Deserialize, Serialize};
 
