@@ -116,6 +116,14 @@ pub struct OptimizeCommand {
     /// CMA-ES with IPOP restarts would otherwise run to millions).
     #[arg(long, default_value_t = 200_000)]
     pub max_evaluations: u64,
+    /// The GA's population (default 200, MATLAB's for more than 5 variables) or CMA-ES's lambda
+    /// for its first run (default 4 + floor(3 ln n), doubled at each restart); 2 to 1000000.
+    #[arg(long, value_name = "N")]
+    pub population: Option<usize>,
+    /// CMA-ES's initial step size, a fraction of each parameter's range in (0, 1] (default 0.3);
+    /// cmaes only.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub sigma0: Option<f64>,
     /// Write the gait (spline parameters, sampled trajectory, history) to this JSON file.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -183,6 +191,14 @@ pub struct RunCommand {
     /// Stop the optimizer after about this many cost evaluations (default 100000).
     #[arg(long)]
     pub max_evaluations: Option<u64>,
+    /// The GA's population (default 200) or CMA-ES's lambda for its first run (default
+    /// 4 + floor(3 ln n)); 2 to 1000000.
+    #[arg(long, value_name = "N")]
+    pub population: Option<usize>,
+    /// CMA-ES's initial step size, a fraction of each parameter's range in (0, 1] (default
+    /// 0.3); cmaes only.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub sigma0: Option<f64>,
     /// Duration of the closed-chain stroke in the cycle (s; default the parameterization's T).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub stroke_duration: Option<f64>,

@@ -16,7 +16,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use crawlgait_core::export::ExportFormat;
 use crawlgait_core::gait::cost::CostSettings;
 use crawlgait_core::gait::cycle::CycleSettings;
-use crawlgait_core::gait::design::OptimizerKind;
+use crawlgait_core::gait::design::{OptimizerKind, OptimizerTuning};
 use crawlgait_core::statics::grid::{Grid3, GridAxis};
 use crawlgait_core::units::deg_to_rad;
 use serde::{Deserialize, Serialize};
@@ -219,6 +219,10 @@ pub struct OptimizerSection {
     pub seed: u64,
     /// Stop after about this many cost evaluations.
     pub max_evaluations: u64,
+    /// The GA's population or CMA-ES's first lambda; unset: the optimizer's default.
+    pub population_size: Option<usize>,
+    /// CMA-ES's initial step size (a fraction of each parameter's range); unset: 0.3.
+    pub initial_step_size: Option<f64>,
 }
 
 impl Default for OptimizerSection {
@@ -227,6 +231,18 @@ impl Default for OptimizerSection {
             kind: "cmaes".into(),
             seed: 1,
             max_evaluations: 100_000,
+            population_size: None,
+            initial_step_size: None,
+        }
+    }
+}
+
+impl OptimizerSection {
+    /// The settings changed from the optimizer's defaults.
+    pub fn tuning(&self) -> OptimizerTuning {
+        OptimizerTuning {
+            population_size: self.population_size,
+            initial_step_size: self.initial_step_size,
         }
     }
 }

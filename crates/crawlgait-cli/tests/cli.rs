@@ -424,3 +424,112 @@ fn pose_svg_is_well_formed() {
         );
     }
 }
+
+/// A coarse torque table (theta3 every 10, theta4 every 15, alpha every 10 deg) and a small
+/// budget: `optimize` in a second or two.
+const QUICK_OPTIMIZE: [&str; 9] = [
+    "optimize",
+    "--theta3",
+    "-5:45:10",
+    "--theta4",
+    "-30:15:15",
+    "--alpha",
+    "-90:-30:10",
+    "--max-evaluations",
+    "400",
+];
+
+fn optimize_json(extra: &[&str]) -> Value {
+    let mut args = QUICK_OPTIMIZE.to_vec();
+    args.push("--json");
+    args.extend(extra);
+    json(&succeed(&args))
+}
+
+/// The evaluations at the end of each generation, from the history.
+fn evaluations_per_generation(outcome: &Value) -> Vec<u64> {
+    outcome["history"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no history: {outcome}"))
+        .iter()
+        .map(|g| g["evaluations"].as_u64().unwrap())
+        .collect()
+}
+
+#[test]
+fn optimize_json_reports_torque_cost_and_violations_apart_and_writes_the_gait() {
+    let scratch = Scratch::new("optimize");
+    let out = scratch.path("gait.json");
+    let printed = optimize_json(&["--out", s(&out)]);
+    for part in ["nominal", "optimized"] {
+        let b = &printed[part];
+        assert!(number(&b["torque_cost"]) > 0.0, "{part}: {b}");
+        assert!(number(&b["violations"]["total_s"]) >= 0.0, "{part}: {b}");
+    }
+    // The optimum is never worse than the feasible nominal it starts from (feasibility first,
+    // then torque cost).
+    assert_eq!(printed["nominal"]["feasible"], true);
+    assert_eq!(printed["optimized"]["feasible"], true);
+    assert!(
+        number(&printed["optimized"]["torque_cost"]) <= number(&printed["nominal"]["torque_cost"])
+    );
+    let written: Value = json(&std::fs::read_to_string(&out).unwrap());
+    assert_eq!(written["parameters"], printed["parameters"]);
+    // Unset tuning is recorded as the optimizer's defaults (null).
+    assert_eq!(printed["optimizer"]["population_size"], Value::Null);
+}
+
+#[test]
+fn the_population_flag_sets_the_ga_population_and_the_cmaes_lambda() {
+    // The GA evaluates its first population whole, then every child but the elite
+    // (ceil(5% of 20) = 1).
+    let ga = optimize_json(&["--optimizer", "ga", "--population", "20"]);
+    let steps = evaluations_per_generation(&ga);
+    assert_eq!(steps[0], 20);
+    assert!(steps.windows(2).all(|w| w[1] - w[0] == 19), "{steps:?}");
+    assert_eq!(ga["optimizer"]["population_size"], 20);
+    // CMA-ES evaluates lambda points a generation (until a restart doubles it).
+    let cmaes = optimize_json(&["--population", "8", "--sigma0", "0.05"]);
+    let steps = evaluations_per_generation(&cmaes);
+    assert_eq!(&steps[..3], &[8, 16, 24]);
+    assert_eq!(cmaes["optimizer"]["initial_step_size"], 0.05);
+    // The default population is MATLAB's 200 for more than 5 variables.
+    let default = optimize_json(&["--optimizer", "ga"]);
+    assert_eq!(evaluations_per_generation(&default)[0], 200);
+}
+
+#[test]
+fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
+    let scratch = Scratch::new("optimize-bad");
+    let with = |extra: &[&str]| -> Vec<String> {
+        QUICK_OPTIMIZE
+            .iter()
+            .chain(extra)
+            .map(|a| a.to_string())
+            .collect()
+    };
+    for (extra, needles) in [
+        (
+            &["--population", "1"][..],
+            &["--population 1", "between 2 and 1000000"][..],
+        ),
+        (&["--population", "0"], &["--population 0"]),
+        (&["--sigma0", "0"], &["--sigma0 0", "(0, 1]"]),
+        (&["--sigma0", "NaN"], &["--sigma0 NaN"]),
+        (&["--sigma0", "1.5"], &["--sigma0 1.5"]),
+        (
+            &["--optimizer", "ga", "--sigma0", "0.1"],
+            &["--sigma0", "cmaes only"],
+        ),
+        (&["--optimizer", "simplex"], &["simplex", "ga, cmaes"]),
+    ] {
+        let args = with(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fail(&args, needles);
+    }
+    let missing = scratch.path("missing.csv");
+    fail(&["optimize", "--table-file", s(&missing)], &["missing.csv"]);
+    let corrupt = scratch.path("corrupt.bin");
+    std::fs::write(&corrupt, b"not a torque table").unwrap();
+    fail(&["optimize", "--table-file", s(&corrupt)], &["corrupt.bin"]);
+}

@@ -177,7 +177,7 @@ fn flags_override_the_file_and_the_file_overrides_the_defaults() {
     let scratch = Scratch::new("precedence");
     let config = scratch.file(
         "mine.toml",
-        "[optimizer]\nseed = 7\nmax_evaluations = 250\n\
+        "[optimizer]\nseed = 7\nmax_evaluations = 250\npopulation_size = 6\n\
          [grid]\ntheta3_deg = { min = -5, max = 45, step = 25 }\n\
          [statics]\nfriction_coefficient = 0.8\n\
          [export]\nformats = [\"json\"]\ncycles = 2\n",
@@ -191,6 +191,8 @@ fn flags_override_the_file_and_the_file_overrides_the_defaults() {
         s(&out),
         "--seed",
         "9",
+        "--sigma0",
+        "0.1",
         "--theta4",
         "-30:15:15",
         "--alpha",
@@ -217,6 +219,14 @@ fn flags_override_the_file_and_the_file_overrides_the_defaults() {
         Some(0.8)
     );
     assert_eq!(key(&used, "export", "cycles").as_integer(), Some(2));
+    assert_eq!(
+        key(&used, "optimizer", "population_size").as_integer(),
+        Some(6)
+    );
+    assert_eq!(
+        key(&used, "optimizer", "initial_step_size").as_float(),
+        Some(0.1)
+    );
     // The defaults fill the rest.
     assert_eq!(key(&used, "cost", "samples").as_integer(), Some(101));
     assert_eq!(key(&used, "cycle", "rate_hz").as_float(), Some(50.0));
@@ -224,6 +234,9 @@ fn flags_override_the_file_and_the_file_overrides_the_defaults() {
         serde_json::from_slice(&std::fs::read(out.join("gait.json")).unwrap()).unwrap();
     assert_eq!(gait["optimizer"]["seed"], 9);
     assert!(gait["optimizer"]["evaluations"].as_u64().unwrap() <= 250 + 100);
+    // CMA-ES's first lambda is the file's population.
+    assert_eq!(gait["history"][0]["evaluations"], 6);
+    assert_eq!(gait["optimizer"]["population_size"], 6);
     // Only the one format asked for is attempted.
     for other in ["cycle.csv", "cycle.py", "cycle.yaml", "cycle.motion"] {
         assert!(!out.join(other).exists(), "{other} written");
@@ -333,6 +346,22 @@ fn bad_config_files_exit_2_naming_the_file_the_key_and_the_value() {
             "alpha.toml",
             "[cost]\nalpha_start_deg = -80.0\nalpha_end_deg = -40.0\n",
             &["alpha.toml: cost.alpha_end_deg = -40", "decrease"],
+        ),
+        (
+            "population.toml",
+            "[optimizer]\npopulation_size = 1\n",
+            &[
+                "population.toml: optimizer.population_size = 1",
+                "between 2 and",
+            ],
+        ),
+        (
+            "sigma.toml",
+            "[optimizer]\nkind = \"ga\"\ninitial_step_size = 0.2\n",
+            &[
+                "sigma.toml: optimizer.initial_step_size = 0.2",
+                "cmaes only",
+            ],
         ),
         (
             "joint.toml",

@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, bail};
 use crawlgait_core::gait::cost::{CostModel, CostSettings, GaitProblem};
 use crawlgait_core::gait::design::{
-    NoObserver, OptimizerKind, best_nominal_gait, compare_ga_and_cmaes, optimize_gait,
+    NoObserver, OptimizerKind, OptimizerTuning, best_nominal_gait, compare_ga_and_cmaes,
+    optimize_gait,
 };
 use crawlgait_core::gait::spline::{Code9, GaitParameterization, Parameterization, Seed12};
 use crawlgait_core::kinematics::center_of_mass::center_of_mass;
@@ -162,7 +163,15 @@ pub fn run(args: &BenchCommand) -> Result<()> {
     );
     for kind in [OptimizerKind::Ga, OptimizerKind::Cmaes] {
         let start = Instant::now();
-        let result = optimize_gait(&cost, kind, 1, Some(x.clone()), Some(200_000), NoObserver)?;
+        let result = optimize_gait(
+            &cost,
+            kind,
+            OptimizerTuning::default(),
+            1,
+            Some(x.clone()),
+            Some(200_000),
+            NoObserver,
+        )?;
         show(
             &format!(
                 "{:?} run, budget 200,000 ({} evaluations, {:?})",

@@ -4,7 +4,8 @@
 use anyhow::{Context, Result};
 use crawlgait_core::gait::cost::{CostBreakdown, CostModel};
 use crawlgait_core::gait::design::{
-    DesignResult, NominalGait, OptimizerKind, best_nominal_gait, nominal_gait, optimize_gait,
+    DesignResult, NominalGait, OptimizerKind, OptimizerTuning, best_nominal_gait, nominal_gait,
+    optimize_gait,
 };
 use crawlgait_core::units::{deg_to_rad, rad_to_deg};
 use serde_json::{Value, json};
@@ -36,12 +37,16 @@ pub struct Outcome {
     pub best_nominal: NominalGait,
     /// The optimizer's result.
     pub optimized: DesignResult,
+    /// The optimizer settings changed from its defaults.
+    pub tuning: OptimizerTuning,
 }
 
-/// Runs the baselines and the optimizer.
+/// Runs the baselines and the optimizer (`tuning` is checked by the caller, whose error names
+/// the flag or key).
 pub fn design(
     cost: &CostModel,
     optimizer: &str,
+    tuning: OptimizerTuning,
     seed: u64,
     max_evaluations: Option<u64>,
     quiet: bool,
@@ -65,6 +70,7 @@ pub fn design(
     let optimized = optimize_gait(
         cost,
         kind,
+        tuning,
         seed,
         Some(best_nominal.parameters.clone()),
         max_evaluations,
@@ -77,6 +83,7 @@ pub fn design(
         original,
         best_nominal,
         optimized,
+        tuning,
     })
 }
 
@@ -128,6 +135,7 @@ pub fn outcome_json(cost: &CostModel, o: &Outcome) -> Value {
         "torque_cost_ratio_nominal_over_optimized": ratio,
         "optimizer": {
             "name": r.solver, "seed": o.optimized.seed, "generations": r.generations, "evaluations": r.evaluations,
+            "population_size": o.tuning.population_size, "initial_step_size": o.tuning.initial_step_size,
             "termination": format!("{:?}", r.termination), "elapsed_s": r.elapsed.as_secs_f64(),
         },
         "parameters": r.x,
@@ -209,12 +217,34 @@ pub fn add_exact_check(
 
 /// Runs the command.
 pub fn run(args: &OptimizeCommand) -> Result<()> {
+    let kind: OptimizerKind = args.optimizer.parse()?;
+    let tuning = OptimizerTuning {
+        population_size: args.population,
+        initial_step_size: args.sigma0,
+    };
+    match tuning.validate(kind) {
+        Ok(()) => {}
+        Err(crawlgait_core::Error::InvalidParameter {
+            name,
+            value,
+            reason,
+        }) => {
+            let flag = if name == "initial_step_size" {
+                "--sigma0"
+            } else {
+                "--population"
+            };
+            anyhow::bail!("{flag} {value}: {reason}");
+        }
+        Err(e) => return Err(e.into()),
+    }
     let (model, _) = setup::crawl_model(&args.model)?;
     let table = setup::table(&model, args.table_file.as_deref(), &args.table, args.json)?;
     let cost = setup::cost_model(&model, &table, &args.gait)?;
     let outcome = design(
         &cost,
         &args.optimizer,
+        tuning,
         args.seed,
         Some(args.max_evaluations),
         args.json,

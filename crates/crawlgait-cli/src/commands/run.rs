@@ -100,6 +100,7 @@ pub fn run(args: &RunCommand) -> Result<()> {
     let outcome = optimize::design(
         &cost,
         &settings.optimizer.kind,
+        settings.optimizer.tuning(),
         settings.optimizer.seed,
         Some(settings.optimizer.max_evaluations),
         false,

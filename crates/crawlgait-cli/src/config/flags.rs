@@ -30,6 +30,8 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("optimizer", "optimizer.kind"),
     ("seed", "optimizer.seed"),
     ("max-evaluations", "optimizer.max_evaluations"),
+    ("population", "optimizer.population_size"),
+    ("sigma0", "optimizer.initial_step_size"),
     ("stroke-duration", "cycle.stroke_duration_s"),
     ("cycle-duration", "cycle.cycle_duration_s"),
     ("target-speed", "cycle.target_speed_m_s"),
@@ -165,6 +167,8 @@ impl RunConfig {
             "optimizer.max_evaluations",
             self.optimizer.max_evaluations
         );
+        take!(f.population, "optimizer.population_size", some self.optimizer.population_size);
+        take!(f.sigma0, "optimizer.initial_step_size", some self.optimizer.initial_step_size);
         let c = &mut self.cycle;
         take!(f.stroke_duration, "cycle.stroke_duration_s", some c.stroke_duration_s);
         take!(f.cycle_duration, "cycle.cycle_duration_s", some c.cycle_duration_s);

@@ -172,6 +172,15 @@ impl Resolved {
                 "must be between 1 and 2^63 - 1",
             ));
         }
+        match c.optimizer.tuning().validate(self.optimizer_kind()?) {
+            Ok(()) => {}
+            Err(crawlgait_core::Error::InvalidParameter {
+                name,
+                value,
+                reason,
+            }) => return Err(self.bad(&format!("optimizer.{name}"), value, &reason)),
+            Err(e) => return Err(e.into()),
+        }
         c.cycle.validate().map_err(|e| {
             let sources: BTreeSet<String> = FLAG_KEYS
                 .iter()

@@ -100,6 +100,8 @@ fn sample_value(flag: &str) -> &'static str {
         "optimizer" => "ga",
         "seed" => "42",
         "max-evaluations" => "500",
+        "population" => "40",
+        "sigma0" => "0.15",
         "stroke-duration" => "1.2",
         "cycle-duration" => "3",
         "target-speed" => "0.05",
@@ -217,6 +219,8 @@ fn written_settings_read_back_equal_with_every_option_set() {
         .joint_weights
         .insert("LKneePitch".into(), 0.1 + 0.2);
     config.optimizer.seed = i64::MAX as u64;
+    config.optimizer.population_size = Some(37);
+    config.optimizer.initial_step_size = Some(0.1 + 0.2);
     let text = config.to_settings_toml().unwrap();
     assert!(!text.contains("Unset"), "{text}");
     let (back, _) = RunConfig::parse(&text).unwrap();

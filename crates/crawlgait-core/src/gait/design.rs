@@ -42,6 +42,56 @@ impl std::str::FromStr for OptimizerKind {
     }
 }
 
+/// The largest population [`OptimizerTuning`] accepts: a population is held in memory twice
+/// over (points and children), and a million rows of the gait's 12 parameters is already
+/// 200 MB.
+pub const MAX_POPULATION: usize = 1_000_000;
+
+/// The optimizer settings a user may change; `None` keeps the optimizer's own default.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct OptimizerTuning {
+    /// The GA's population size (MATLAB's default: 200 for more than 5 variables) or CMA-ES's
+    /// lambda for its first run (default 4 + floor(3 ln n), doubled at each IPOP restart):
+    /// 2 to [`MAX_POPULATION`].
+    pub population_size: Option<usize>,
+    /// CMA-ES's initial step size sigma0, as a fraction of each coordinate's range (default
+    /// 0.3): in (0, 1]. The GA has no step size, so setting it with the GA is an error.
+    pub initial_step_size: Option<f64>,
+}
+
+impl OptimizerTuning {
+    /// Checks the settings for `optimizer`; the errors name the field and its value.
+    pub fn validate(&self, optimizer: OptimizerKind) -> Result<()> {
+        if let Some(size) = self.population_size {
+            if !(2..=MAX_POPULATION).contains(&size) {
+                return Err(Error::invalid_parameter(
+                    "population_size",
+                    size,
+                    format!("must be between 2 and {MAX_POPULATION}"),
+                ));
+            }
+        }
+        if let Some(step) = self.initial_step_size {
+            if optimizer == OptimizerKind::Ga {
+                return Err(Error::invalid_parameter(
+                    "initial_step_size",
+                    step,
+                    "applies to cmaes only: the GA has no step size",
+                ));
+            }
+            // `!(0 < step <= 1)`, so that NaN is refused too.
+            if !(step > 0.0 && step <= 1.0) {
+                return Err(Error::invalid_parameter(
+                    "initial_step_size",
+                    step,
+                    "must be in (0, 1] (a fraction of each coordinate's range)",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A constant-(theta3, theta4) gait with alpha linear.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NominalGait {
@@ -123,16 +173,18 @@ impl Observer for NoObserver {
     }
 }
 
-/// Optimizes the gait from `start` (a point of the parameter space, e.g. the best nominal),
-/// reporting each generation to `observer`.
+/// Optimizes the gait from `start` (a point of the parameter space, e.g. the best nominal) with
+/// `optimizer` and its defaults changed by `tuning`, reporting each generation to `observer`.
 pub fn optimize_gait<O: Observer>(
     cost: &CostModel,
     optimizer: OptimizerKind,
+    tuning: OptimizerTuning,
     seed: u64,
     start: Option<Vec<f64>>,
     max_evaluations: Option<u64>,
     observer: O,
 ) -> Result<DesignResult> {
+    tuning.validate(optimizer)?;
     let problem = GaitProblem::new(cost)?;
     let settings = ExecutorSettings {
         max_evaluations,
@@ -142,6 +194,7 @@ pub fn optimize_gait<O: Observer>(
     let result = match optimizer {
         OptimizerKind::Ga => {
             let ga = GeneticAlgorithm::new(GaSettings {
+                population_size: tuning.population_size,
                 initial_points: start.into_iter().collect(),
                 ..GaSettings::default()
             })?;
@@ -150,9 +203,14 @@ pub fn optimize_gait<O: Observer>(
                 .run(&mut rng)?
         }
         OptimizerKind::Cmaes => {
+            let defaults = CmaesSettings::default();
             let cmaes = Cmaes::new(CmaesSettings {
+                population_size: tuning.population_size,
+                initial_step_size: tuning
+                    .initial_step_size
+                    .unwrap_or(defaults.initial_step_size),
                 initial_point: start,
-                ..CmaesSettings::default()
+                ..defaults
             })?;
             Executor::new(&problem, cmaes, settings)
                 .observe(observer)
@@ -281,4 +339,53 @@ pub fn compare_ga_and_cmaes(
         ga_elapsed: ga_result.elapsed,
         cmaes: reaches,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{MAX_POPULATION, OptimizerKind, OptimizerTuning};
+    use crate::Error;
+
+    fn refused(tuning: OptimizerTuning, kind: OptimizerKind) -> String {
+        match tuning.validate(kind) {
+            Err(Error::InvalidParameter { name, value, .. }) => format!("{name}={value}"),
+            other => panic!("{tuning:?} with {kind:?}: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn tuning_is_checked_for_its_optimizer() {
+        let both = [OptimizerKind::Ga, OptimizerKind::Cmaes];
+        for kind in both {
+            assert!(OptimizerTuning::default().validate(kind).is_ok());
+            let population = |n| OptimizerTuning {
+                population_size: Some(n),
+                ..OptimizerTuning::default()
+            };
+            assert!(population(2).validate(kind).is_ok());
+            assert!(population(MAX_POPULATION).validate(kind).is_ok());
+            assert_eq!(refused(population(1), kind), "population_size=1");
+            assert_eq!(
+                refused(population(MAX_POPULATION + 1), kind),
+                format!("population_size={}", MAX_POPULATION + 1)
+            );
+        }
+        let step = |s| OptimizerTuning {
+            initial_step_size: Some(s),
+            ..OptimizerTuning::default()
+        };
+        assert!(step(1.0).validate(OptimizerKind::Cmaes).is_ok());
+        assert!(step(1e-6).validate(OptimizerKind::Cmaes).is_ok());
+        for bad in [0.0, -0.1, 1.5, f64::NAN, f64::INFINITY] {
+            assert!(
+                refused(step(bad), OptimizerKind::Cmaes).starts_with("initial_step_size="),
+                "{bad}"
+            );
+        }
+        // The GA has no step size: any value is refused rather than ignored.
+        assert_eq!(
+            refused(step(0.3), OptimizerKind::Ga),
+            "initial_step_size=0.3"
+        );
+    }
 }
