@@ -226,9 +226,12 @@ proptest! {
 }
 
 /// Tolerances of the fast cost against the reference evaluation: the two differ only in the
-/// rounding of the trilinear weights (products of the axis fractions against nested linear
-/// interpolations), so the torque cost agrees to 1e-12 relative and every indicator time exactly
-/// (the fast path's "safe cell" shortcut only skips cells where no indicator can turn on).
+/// rounding of the trilinear interpolant (the fast path's torque polynomial and corner weights
+/// against nested linear interpolations; a few ulps, 2e-15 relative in the torque cost at worst
+/// over 20,000 random gaits), so the torque cost agrees to 1e-12 relative. The indicator times
+/// sum the same samples' quadrature weights, so they are equal unless an indicator value lies
+/// within rounding of its threshold; they are checked to the same 1e-12 (the fast path's "safe
+/// cell" shortcut only skips cells where no indicator can turn on).
 const FAST_RELATIVE: f64 = 1e-12;
 
 fn assert_fast_equals_reference(cost: &CostModel, params: &[f64]) {

@@ -40,10 +40,10 @@
 //! cells whose indicators must be checked), and 19.0k on our own table, alpha -45 to -88 deg
 //! (`crawlgait bench`; 19.2k over its population of 200), against 29.5k and 26.3k for one loop
 //! doing everything per sample and 80k for the reference. The single loop was latency-bound
-//! (the same time at a fifth fewer instructions with AVX2); the passes are not: 19.2k
-//! instructions in 1.07 us is 18 billion a second, more than 4 a cycle at any clock this 2.6 GHz
-//! (nominal) Xeon reaches, so here fewer instructions are less time. They run 2x faster on one
-//! thread than the single loop (`crawlgait bench`).
+//! (the same time at a fifth fewer instructions with AVX2); the passes are not: cutting their
+//! instructions by 11% (21.6k to 19.2k over the bench's population) cut the time by 20%
+//! (interleaved runs of `crawlgait bench`). They run 2x faster on one thread than the single
+//! loop.
 
 use serde::{Deserialize, Serialize};
 

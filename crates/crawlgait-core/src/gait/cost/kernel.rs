@@ -2,18 +2,21 @@
 //! specialised for speed.
 //!
 //! Same values as [`GridInterpolator::evaluate_clamped`](crate::statics::interpolate) with the
-//! trilinear method, up to rounding (the corner weights are formed once per query as products of
-//! the axis fractions instead of nested linear interpolations, and the torques are pre-scaled by
-//! the square roots of their cost weights; the difference is a few ulps):
+//! trilinear method, up to rounding (the torques are evaluated as a polynomial in the cell's
+//! fractions and pre-scaled by the square roots of their cost weights, the indicators from
+//! corner weights formed as products of the axis fractions, where the reference nests linear
+//! interpolations; the difference is a few ulps, 2e-15 relative in the torque cost at worst
+//! over 20,000 random gaits on the V-REP table):
 //!
-//! * per cell, the 8 corners' torques are stored together (256 bytes, one contiguous read per
-//!   sample, no per-corner index arithmetic or bounds checks), scaled by `sqrt(w_i)` so the
-//!   weighted sum of squares `sum_i w_i tau_i^2` is a plain sum of squares;
-//! * the torques are stored as the 8 coefficients of the trilinear polynomial in the cell's
-//!   fractions `(x, y, z)` (`c0 + c1 x + c2 y + c3 z + c4 xy + c5 xz + c6 yz + c7 xyz`, formed
-//!   from the corners when the grid is built), so a query forms 4 products of its fractions
-//!   instead of 8 corner weights (3 subtractions and 12 products), and adds 7 terms instead of
-//!   8; the indicators keep the corner form, whose convexity the safe cells rely on;
+//! * per cell, the torques are stored together (256 bytes, one contiguous read per sample, no
+//!   per-corner index arithmetic or bounds checks), scaled by `sqrt(w_i)` so the weighted sum of
+//!   squares `sum_i w_i tau_i^2` is a plain sum of squares, and as the 8 coefficients of their
+//!   trilinear polynomial in the cell's fractions `(x, y, z)`, formed from the corners when the
+//!   grid is built (`c0 + c1 x + c2 y + c3 z + c4 xy + c5 xz + c6 yz + c7 xyz`): a query forms
+//!   4 products of its fractions instead of 8 corner weights (3 subtractions and 12 products),
+//!   and adds 7 terms instead of 8. At a cell face the value is the corner's up to rounding,
+//!   not exactly;
+//! * the indicator channels, read only in cells that must check them, keep the corner form;
 //! * a cell whose 8 corners all clear every indicator threshold (by 1e-9) is marked safe: no
 //!   indicator can turn on inside it (trilinear values lie between the corners'), so only the
 //!   torques are interpolated there. The other Ok cells keep their 8 corners' indicator channels
@@ -141,7 +144,8 @@ pub(super) struct CostGrid {
 }
 
 /// The located samples of one gait, one slot per sample (the fast path's scratch): each
-/// sample's cell and its fractions along theta3, theta4 and alpha.
+/// sample's cell and its fractions along theta3, theta4 and alpha, and the list of samples
+/// whose cell is not safe.
 #[derive(Debug, Clone, Default)]
 pub(super) struct SampleCells {
     cell: Vec<u32>,
@@ -346,21 +350,24 @@ impl CostGrid {
     /// `sum_k quadrature[k] * c_tau(sample k)` over the located samples, in sample order: the
     /// same sum, bit for bit, as adding `torque_square_sum` of each sample whose
     /// cell is not [`CellState::NotOk`] (such a cell holds zero torques, so its sample adds
-    /// +0). One pass without branches on the cell state, which also lists the samples whose
-    /// cell is not [`CellState::Safe`] (see [`SampleCells::not_safe`]).
+    /// +0). One pass without branches on the cell state (only bounds checks, always passed).
+    /// As a side effect it lists the samples whose cell is not [`CellState::Safe`] in
+    /// `samples` (see [`SampleCells::not_safe`]), replacing the previous gait's list.
     pub(super) fn torque_cost(&self, samples: &mut SampleCells, quadrature: &[f64]) -> f64 {
         let n = samples.len().min(quadrature.len());
         let [f3, f4, fa] = &samples.fractions;
         // Slices of one length, so the loop has no bounds checks.
         let (cells, quadrature) = (&samples.cell[..n], &quadrature[..n]);
         let (f3, f4, fa) = (&f3[..n], &f4[..n], &fa[..n]);
-        let not_safe = &mut samples.not_safe[..n];
+        // (Every slot vector of a SampleCells has the same length.)
+        let not_safe = samples.not_safe.get_mut(..n).unwrap_or(&mut []);
         let mut not_safe_count = 0;
         let mut total = 0.0;
         for k in 0..n {
             let cell = cells[k] as usize;
-            // Written unconditionally, kept only if the cell is not safe (no branch); the
-            // count never passes k, so the slot exists.
+            // Written unconditionally, kept only if the cell is not safe (no branch on the
+            // state); the count never passes k, so the slot exists. `k as u32` is exact: the
+            // cost model has far fewer than 2^32 samples (`CostModel::new` allocates per sample).
             if let Some(slot) = not_safe.get_mut(not_safe_count) {
                 *slot = k as u32;
             }

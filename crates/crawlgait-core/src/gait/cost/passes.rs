@@ -68,7 +68,8 @@ fn combine_columns<const A: usize>(
     };
     let mut out = out.map(|o| &mut o[..n]);
     for s in 0..n {
-        // Read once: the stores below could alias the columns as far as the compiler knows.
+        // Read once: the outputs arrive in an array, which carries no `noalias`, so as far as
+        // the compiler knows the stores below could alias the columns.
         let w = [w0[s], w1[s], w2[s], w3[s]];
         for (o, c) in out.iter_mut().zip(c) {
             o[s] = w[0] * c[0] + w[1] * c[1] + w[2] * c[2] + w[3] * c[3];
@@ -149,23 +150,26 @@ impl CostModel {
         let any_range = self.any_range_indicator(angles, &scratch.alpha_rate);
         let cells = &mut scratch.cells;
         self.fast.locate_samples(angles, cells);
+        // Also lists the samples whose cell is not safe, for the indicators below.
         let mut sums = Sums {
             torque_cost: self.fast.torque_cost(cells, &self.quadrature),
             ..Sums::default()
         };
         if any_range {
             for (k, &weight) in self.quadrature.iter().enumerate() {
-                let (Some((state, located)), Some(sample)) =
-                    (self.fast.sample(cells, k), angles_at(angles, k))
-                else {
+                let Some((state, located)) = self.fast.sample(cells, k) else {
                     break;
                 };
-                let (excess, violated) = self.add_range_indicators(
-                    &mut sums.violations,
-                    sample,
-                    scratch.alpha_rate.get(k).copied().unwrap_or(f64::NAN),
-                    weight,
-                );
+                // (Every sample has its angles: the scratch was checked to have n slots.)
+                let (excess, violated) = match angles_at(angles, k) {
+                    Some(sample) => self.add_range_indicators(
+                        &mut sums.violations,
+                        sample,
+                        scratch.alpha_rate.get(k).copied().unwrap_or(f64::NAN),
+                        weight,
+                    ),
+                    None => (0.0, false),
+                };
                 if state == kernel::CellState::Safe && !violated {
                     continue;
                 }

@@ -9,7 +9,7 @@ use crate::gait::spline::Parameterization;
 
 impl CostModel {
     /// The same breakdown as [`CostModel::evaluate`], computed the straightforward way (the
-    /// general [`GridInterpolator::evaluate_clamped`] per sample): the reference the fast path is
+    /// general [`GridInterpolator::evaluate_clamped`](crate::statics::interpolate::GridInterpolator::evaluate_clamped) per sample): the reference the fast path is
     /// tested against (they agree to rounding, see `tests/cost.rs`).
     pub fn evaluate_reference(
         &self,

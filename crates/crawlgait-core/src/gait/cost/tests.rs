@@ -7,9 +7,10 @@ use std::sync::OnceLock;
 use proptest::prelude::*;
 
 use super::kernel::CellState;
-use super::{CostBreakdown, CostModel, CostSettings};
+use super::{CostBreakdown, CostModel, CostSettings, GaitProblem};
 use crate::gait::spline::{Code9, GaitParameterization, NaturalSpline, Parameterization, Seed12};
 use crate::kinematics::crawl_model::CrawlModel;
+use crate::optimize::Problem;
 use crate::statics::grid::Grid3;
 use crate::statics::table::{PoseRecord, PoseStatus, TorqueTable};
 use crate::units::deg_to_rad;
@@ -172,6 +173,64 @@ fn a_gait_beyond_the_table_checks_every_sample_with_the_same_bits() {
         .nominal_parameters(deg_to_rad(50.0), deg_to_rad(-7.5));
     let (fast_path, _) = assert_paths_agree(cost, &params);
     assert!(!fast_path);
+    // Through the hole with alpha rising at first (a rate indicator on): every sample checked,
+    // cells that are not Ok among them.
+    let mut params = cost
+        .parameterization
+        .nominal_parameters(deg_to_rad(NOMINAL_DEG.0), deg_to_rad(NOMINAL_DEG.1));
+    params[9] = deg_to_rad(-20.0);
+    let (fast_path, [not_ok, _, _]) = assert_paths_agree(cost, &params);
+    assert!(!fast_path && not_ok);
+    let b = cost
+        .evaluate(&params, &mut cost.scratch())
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(b.violations.alpha_rate_s > 0.0 && b.violations.no_torque_s > 0.0);
+}
+
+#[test]
+fn one_scratch_reused_across_gaits_gives_the_bits_of_a_fresh_one() {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let mut uniform =
+        |low: f64, high: f64| low + (high - low) * crate::optimize::random::uniform(&mut rng);
+    for cost in costs() {
+        let problem = GaitProblem::new(cost).unwrap_or_else(|e| panic!("{e}"));
+        let (lower, upper) = (problem.bounds().lower(), problem.bounds().upper());
+        let mut reused = cost.scratch();
+        let mut fast_paths = 0;
+        for k in 0..400 {
+            // Nominal gaits anywhere on the table (no range indicator: the listed samples only,
+            // as many as their cells need) alternate with points anywhere in the bounds.
+            let params: Vec<f64> = if k % 2 == 0 {
+                let theta3 = deg_to_rad(uniform(-5.0, 45.0));
+                let theta4 = deg_to_rad(uniform(-30.0, 15.0));
+                cost.parameterization.nominal_parameters(theta3, theta4)
+            } else {
+                lower
+                    .iter()
+                    .zip(upper)
+                    .map(|(&l, &u)| uniform(l, u))
+                    .collect()
+            };
+            let again = cost
+                .evaluate(&params, &mut reused)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let fresh = cost
+                .evaluate(&params, &mut cost.scratch())
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(bits(&again), bits(&fresh), "gait {k}: {params:?}");
+            fast_paths += usize::from(
+                again.violations.theta3_range_s == 0.0
+                    && again.violations.theta4_range_s == 0.0
+                    && again.violations.alpha_range_s == 0.0
+                    && again.violations.alpha_rate_s == 0.0,
+            );
+        }
+        assert!(
+            fast_paths >= 100,
+            "{fast_paths} gaits took the listed samples only"
+        );
+    }
 }
 
 #[test]
