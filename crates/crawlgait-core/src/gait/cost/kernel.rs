@@ -359,8 +359,9 @@ impl CostGrid {
         // Slices of one length, so the loop has no bounds checks.
         let (cells, quadrature) = (&samples.cell[..n], &quadrature[..n]);
         let (f3, f4, fa) = (&f3[..n], &f4[..n], &fa[..n]);
-        // (Every slot vector of a SampleCells has the same length.)
-        let not_safe = samples.not_safe.get_mut(..n).unwrap_or(&mut []);
+        // Cannot panic: every slot vector of a SampleCells has the length set in `new`, as for
+        // `cell[..n]` above (a `get_mut(..n)` here measured 2% more instructions per evaluation).
+        let not_safe = &mut samples.not_safe[..n];
         let mut not_safe_count = 0;
         let mut total = 0.0;
         for k in 0..n {
