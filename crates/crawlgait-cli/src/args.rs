@@ -104,7 +104,8 @@ pub struct OptimizeCommand {
     #[command(flatten)]
     pub gait: GaitArgs,
     /// A torque table file (ours, CSV or binary, or the thesis's V-REP format); default: build ours.
-    #[arg(long = "table-file")]
+    /// Also `--table FILE`.
+    #[arg(long = "table-file", visible_alias = "table", value_name = "FILE")]
     pub table_file: Option<PathBuf>,
     /// ga (MATLAB ga's defaults, the seed's) or cmaes.
     #[arg(long, default_value = "cmaes")]

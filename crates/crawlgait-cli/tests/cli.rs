@@ -532,4 +532,6 @@ fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
     let corrupt = scratch.path("corrupt.bin");
     std::fs::write(&corrupt, b"not a torque table").unwrap();
     fail(&["optimize", "--table-file", s(&corrupt)], &["corrupt.bin"]);
+    // `--table FILE`, as issue #5 spells it, is the same flag.
+    fail(&["optimize", "--table", s(&corrupt)], &["corrupt.bin"]);
 }
