@@ -475,8 +475,74 @@ fn optimize_json_reports_torque_cost_and_violations_apart_and_writes_the_gait() 
     );
     let written: Value = json(&std::fs::read_to_string(&out).unwrap());
     assert_eq!(written["parameters"], printed["parameters"]);
+    assert_eq!(written["trajectory"], printed["trajectory"]);
     // Unset tuning is recorded as the optimizer's defaults (null).
     assert_eq!(printed["optimizer"]["population_size"], Value::Null);
+    check_sampled_trajectory(&printed);
+}
+
+/// The sampled closed-chain phase of an `optimize` outcome: 101 samples over [0, 1 s], alpha
+/// from -45 to -88 deg by construction and falling throughout, every pose closed with every
+/// joint by name, its indicators consistent with the exact re-check, and its first pose the
+/// one `crawlgait pose` gives for the same angles.
+fn check_sampled_trajectory(outcome: &Value) {
+    let t = &outcome["trajectory"];
+    let column = |name: &str| -> Vec<f64> {
+        t[name]
+            .as_array()
+            .unwrap_or_else(|| panic!("no trajectory.{name}"))
+            .iter()
+            .map(number)
+            .collect()
+    };
+    let (times, theta3, theta4, alpha) = (
+        column("times_s"),
+        column("theta3_rad"),
+        column("theta4_rad"),
+        column("alpha_rad"),
+    );
+    assert_eq!(times.len(), 101);
+    assert_abs_diff_eq!(times[0], 0.0);
+    assert_abs_diff_eq!(times[100], 1.0, epsilon = 1e-12);
+    assert_abs_diff_eq!(alpha[0], (-45.0_f64).to_radians(), epsilon = 1e-12);
+    assert_abs_diff_eq!(alpha[100], (-88.0_f64).to_radians(), epsilon = 1e-12);
+    assert!(column("alpha_rate_rad_s").iter().all(|&r| r < 0.0));
+    let names: Vec<&str> = t["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    for joint in LEG_AND_ARM_JOINTS {
+        assert!(names.contains(&joint), "{joint} missing from {names:?}");
+    }
+    let poses = t["poses"].as_array().unwrap();
+    assert_eq!(poses.len(), 101);
+    let mut beyond_limits = 0;
+    for pose in poses {
+        assert_eq!(pose["joints_rad"].as_array().unwrap().len(), names.len());
+        beyond_limits += usize::from(number(&pose["joint_limit_margin_rad"]) < -1e-9);
+    }
+    let exact = &outcome["optimized_exact_violations"];
+    assert_eq!(beyond_limits == 0, number(&exact["joint_limits_s"]) == 0.0);
+    // The first pose, posed on its own.
+    let deg = |rad: f64| format!("{}", rad.to_degrees());
+    let (t3, t4, a) = (deg(theta3[0]), deg(theta4[0]), deg(alpha[0]));
+    let alone = json(&succeed(&[
+        "pose", "--json", "--theta3", &t3, "--theta4", &t4, "--alpha", &a,
+    ]));
+    for (k, name) in names.iter().enumerate() {
+        assert_abs_diff_eq!(
+            number(&poses[0]["joints_rad"][k]),
+            number(&alone["joints"][*name]),
+            epsilon = 1e-9
+        );
+    }
+    assert_abs_diff_eq!(
+        number(&poses[0]["hip_height_m"]),
+        number(&alone["hip_height_m"]),
+        epsilon = 1e-9
+    );
 }
 
 #[test]

@@ -215,6 +215,21 @@ pub fn add_exact_check(
     Ok(())
 }
 
+/// Adds the optimized gait's closed-chain phase, sampled at the cost's times with the full-body
+/// joints of each pose, as `trajectory`.
+pub fn add_trajectory(
+    model: &crawlgait_core::kinematics::crawl_model::CrawlModel,
+    cost: &CostModel,
+    outcome: &Outcome,
+    value: &mut Value,
+) -> Result<()> {
+    let gait = cost
+        .sampled_gait(model, &outcome.optimized.result.x)
+        .context("sampling the optimized gait's poses")?;
+    value["trajectory"] = serde_json::to_value(gait)?;
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: &OptimizeCommand) -> Result<()> {
     let kind: OptimizerKind = args.optimizer.parse()?;
@@ -252,6 +267,7 @@ pub fn run(args: &OptimizeCommand) -> Result<()> {
     let mut value = outcome_json(&cost, &outcome);
     let mut text = outcome_text(&cost, &outcome);
     add_exact_check(&model, &cost, &outcome, &mut value, &mut text)?;
+    add_trajectory(&model, &cost, &outcome, &mut value)?;
     if let Some(path) = &args.out {
         crawlgait_core::io::write_atomic(path, serde_json::to_string_pretty(&value)?.as_bytes())
             .with_context(|| format!("writing {path:?}"))?;

@@ -446,9 +446,7 @@ impl CostModel {
     /// sample (hip height, joint limits, body in the floor; the range and rate indicators are
     /// exact already). Returns the violation times (s).
     pub fn exact_violations(&self, model: &CrawlModel, params: &[f64]) -> Result<Violations> {
-        let mut samples = vec![([0.0; 3], [0.0; 3]); self.times.len()];
-        self.parameterization
-            .sample_into(params, &self.times, &mut samples)?;
+        let gait = self.sampled_gait(model, params)?;
         let interpolated = self.evaluate(params, &mut self.scratch())?.violations;
         let mut v = Violations {
             hip_height_s: 0.0,
@@ -457,28 +455,103 @@ impl CostModel {
             no_torque_s: 0.0,
             ..interpolated
         };
-        let mut ws = model.workspace();
-        let mut q = vec![0.0; model.robot.nq()];
-        let moving = model.moving_joints();
-        for ((angles, _), weight) in samples.iter().zip(&self.quadrature) {
-            match closed_chain_configuration(model, &mut ws, *angles, 0.0, &mut q) {
-                Ok((planar, _)) => {
-                    if planar.points[3][1] < self.hip_threshold_m {
-                        v.hip_height_s += weight;
-                    }
-                    if self.settings.joint_limits
-                        && limit_margin(&model.robot, &moving, &q) < -INDICATOR_TOLERANCE
-                    {
-                        v.joint_limits_s += weight;
-                    }
-                    if collision_height_range(&model.robot, &ws).0 < -INDICATOR_TOLERANCE {
-                        v.body_in_floor_s += weight;
-                    }
-                }
-                Err(_) => v.no_torque_s += weight,
+        for (pose, weight) in gait.poses.iter().zip(&self.quadrature) {
+            let Some(pose) = pose else {
+                v.no_torque_s += weight;
+                continue;
+            };
+            if pose.hip_height_m < self.hip_threshold_m {
+                v.hip_height_s += weight;
+            }
+            if self.settings.joint_limits && pose.joint_limit_margin_rad < -INDICATOR_TOLERANCE {
+                v.joint_limits_s += weight;
+            }
+            if pose.lowest_body_point_m < -INDICATOR_TOLERANCE {
+                v.body_in_floor_s += weight;
             }
         }
         Ok(v)
+    }
+}
+
+/// The closed-chain phase of a gait at the cost's sample times: the planar angles and the
+/// full-body joint vector of each pose, what a person or a robot program reads of the gait.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampledGait {
+    /// Sample times over [0, T] (s).
+    pub times_s: Vec<f64>,
+    /// Knee planar angle theta3 at each time (rad).
+    pub theta3_rad: Vec<f64>,
+    /// Hip planar angle theta4 (rad).
+    pub theta4_rad: Vec<f64>,
+    /// Humerus angle below the floor alpha (rad).
+    pub alpha_rad: Vec<f64>,
+    /// d alpha / dt (rad/s).
+    pub alpha_rate_rad_s: Vec<f64>,
+    /// The robot's joint names (NAOqi names for the Nao), the order of each pose's
+    /// `joints_rad`.
+    pub joint_names: Vec<String>,
+    /// The full-body pose at each time, or `None` where the closed chain does not close (a
+    /// sample the cost counts as `no_torque_s`).
+    pub poses: Vec<Option<SampledPose>>,
+}
+
+/// One full-body closed-chain pose of a [`SampledGait`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampledPose {
+    /// Every joint of the robot (rad), in the order of [`SampledGait::joint_names`].
+    pub joints_rad: Vec<f64>,
+    /// Hip height above the floor (m).
+    pub hip_height_m: f64,
+    /// The smallest distance of a moving joint to its nearer URDF limit (rad for revolute
+    /// joints; negative: beyond it).
+    pub joint_limit_margin_rad: f64,
+    /// Height of the lowest point of the robot's collision shapes (m; negative: in the floor).
+    pub lowest_body_point_m: f64,
+}
+
+impl CostModel {
+    /// The gait `params` sampled at the cost's times, with the exact full-body pose of each
+    /// sample (the poses [`CostModel::exact_violations`] checks).
+    pub fn sampled_gait(&self, model: &CrawlModel, params: &[f64]) -> Result<SampledGait> {
+        let mut samples = vec![([0.0; 3], [0.0; 3]); self.times.len()];
+        self.parameterization
+            .sample_into(params, &self.times, &mut samples)?;
+        let mut ws = model.workspace();
+        let mut q = vec![0.0; model.robot.nq()];
+        let n = samples.len();
+        let mut gait = SampledGait {
+            times_s: self.times.clone(),
+            theta3_rad: Vec::with_capacity(n),
+            theta4_rad: Vec::with_capacity(n),
+            alpha_rad: Vec::with_capacity(n),
+            alpha_rate_rad_s: Vec::with_capacity(n),
+            joint_names: model
+                .robot
+                .joints()
+                .iter()
+                .map(|j| j.name.clone())
+                .collect(),
+            poses: Vec::with_capacity(n),
+        };
+        let moving = model.moving_joints();
+        for (angles, rates) in &samples {
+            let [theta3, theta4, alpha] = *angles;
+            gait.theta3_rad.push(theta3);
+            gait.theta4_rad.push(theta4);
+            gait.alpha_rad.push(alpha);
+            gait.alpha_rate_rad_s.push(rates[2]);
+            let pose = closed_chain_configuration(model, &mut ws, *angles, 0.0, &mut q)
+                .ok()
+                .map(|(planar, _)| SampledPose {
+                    joints_rad: q.clone(),
+                    hip_height_m: planar.points[3][1],
+                    joint_limit_margin_rad: limit_margin(&model.robot, &moving, &q),
+                    lowest_body_point_m: collision_height_range(&model.robot, &ws).0,
+                });
+            gait.poses.push(pose);
+        }
+        Ok(gait)
     }
 }
 
