@@ -601,3 +601,68 @@ fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
     // `--table FILE`, as issue #5 spells it, is the same flag.
     fail(&["optimize", "--table", s(&corrupt)], &["corrupt.bin"]);
 }
+
+#[test]
+fn bad_gait_files_exit_2_naming_the_file_and_field() {
+    let scratch = Scratch::new("gait-bad");
+    let good = scratch.path("gait.json");
+    let mut args = QUICK_OPTIMIZE.to_vec();
+    args.extend(["--out", s(&good)]);
+    succeed(&args);
+    let gait: Value = json(&std::fs::read_to_string(&good).unwrap());
+    let out = scratch.path("cycle.json");
+    let play = |file: &Path, needles: &[&str]| {
+        fail(
+            &[
+                "gait",
+                "--gait",
+                s(file),
+                "--format",
+                "json",
+                "--out",
+                s(&out),
+            ],
+            needles,
+        );
+        assert!(!out.exists(), "{} written", out.display());
+    };
+    play(&scratch.path("missing.json"), &["missing.json"]);
+    let write = |name: &str, text: String| {
+        let path = scratch.path(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    play(
+        &write("text.json", "not json".into()),
+        &["text.json", "not JSON"],
+    );
+    let mut short = gait.clone();
+    short["parameters"] = serde_json::json!([0.1, 0.2, 0.3, 0.4, 0.5]);
+    play(
+        &write("short.json", short.to_string()),
+        &["short.json", "'parameters' has 5 values", "takes 12"],
+    );
+    let mut words = gait.clone();
+    words["parameters"] = serde_json::json!(["a", "b"]);
+    play(
+        &write("words.json", words.to_string()),
+        &["words.json", "'parameters'"],
+    );
+    let mut unknown = gait.clone();
+    unknown["parameterization"] = serde_json::json!({ "kind": "quintic" });
+    play(
+        &write("unknown.json", unknown.to_string()),
+        &["unknown.json", "'parameterization'"],
+    );
+    // The gait as written plays.
+    succeed(&[
+        "gait",
+        "--gait",
+        s(&good),
+        "--format",
+        "json",
+        "--out",
+        s(&out),
+    ]);
+    assert!(out.exists());
+}

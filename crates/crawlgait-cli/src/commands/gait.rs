@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use crawlgait_core::export::{ExportFormat, JointBounds, Trajectory, export};
 use crawlgait_core::gait::checks::{CheckSettings, MotionReport, ViolationKind, check_motion};
 use crawlgait_core::gait::cycle::{Cycle, CycleSettings, build_cycle};
-use crawlgait_core::gait::spline::GaitParameterization;
+use crawlgait_core::gait::spline::{GaitParameterization, Parameterization};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::model::RobotModel;
 use serde_json::Value;
@@ -188,6 +188,14 @@ pub fn run(args: &GaitCommand) -> Result<()> {
             })?;
     if let Some(bad) = params.iter().find(|x| !x.is_finite()) {
         bail!("{}: parameter {bad} is not finite", args.gait.display());
+    }
+    let expected = parameterization.dimension();
+    if params.len() != expected {
+        bail!(
+            "{}: field 'parameters' has {} values; its parameterization takes {expected}",
+            args.gait.display(),
+            params.len(),
+        );
     }
     let settings = CycleSettings {
         rate_hz: args.rate,
