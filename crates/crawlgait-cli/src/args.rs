@@ -89,6 +89,16 @@ pub struct GaitArgs {
     /// Samples of the trapezoidal rule over [0, T].
     #[arg(long, default_value_t = 101)]
     pub samples: usize,
+    /// Cost weights of the ankle, knee, hip and shoulder pitch squared torques, `A,K,H,S`
+    /// (default the seed's 1,1,1,5).
+    #[arg(long, value_name = "A,K,H,S", allow_hyphen_values = true)]
+    pub torque_weights: Option<String>,
+    /// C_v, the cost penalty per second of violation (default 1e5).
+    #[arg(long, allow_negative_numbers = true)]
+    pub violation_constant: Option<f64>,
+    /// Whether every joint must stay within its URDF limits in the cost (default true).
+    #[arg(long, value_name = "true|false")]
+    pub joint_limits: Option<bool>,
 }
 
 /// `crawlgait optimize`.

@@ -343,7 +343,7 @@ mod resolve;
 
 #[cfg(test)]
 pub use flags::FLAGS_WITHOUT_KEY;
-pub use flags::{FLAG_KEYS, parse_weights};
+pub use flags::{FLAG_KEYS, parse_torque_weights, parse_weights};
 pub use resolve::{Resolved, resolve};
 
 #[cfg(test)]

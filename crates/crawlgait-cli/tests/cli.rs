@@ -565,6 +565,33 @@ fn the_population_flag_sets_the_ga_population_and_the_cmaes_lambda() {
 }
 
 #[test]
+fn the_cost_flags_of_optimize_change_the_cost() {
+    // C_v scales the penalty of the original code's nominal (outside its table) and nothing
+    // else; zero weights on every torque make every torque cost zero.
+    let base = optimize_json(&[]);
+    let scaled = optimize_json(&["--violation-constant", "7"]);
+    let original = |o: &Value| {
+        let n = &o["nominal_original_code"];
+        (number(&n["penalty"]), number(&n["violations"]["total_s"]))
+    };
+    let (penalty, seconds) = original(&scaled);
+    assert!(seconds > 1.0);
+    assert_abs_diff_eq!(penalty, 7.0 * seconds, epsilon = 1e-9);
+    assert_eq!(original(&base).1.to_bits(), seconds.to_bits());
+    let zero = optimize_json(&["--torque-weights", "0,0,0,0"]);
+    assert_abs_diff_eq!(number(&zero["nominal"]["torque_cost"]), 0.0);
+    assert_abs_diff_eq!(number(&zero["optimized"]["torque_cost"]), 0.0);
+    // Without the joint-limit indicator no joint-limit time is counted.
+    let free = optimize_json(&["--joint-limits", "false", "--alpha-start", "-30"]);
+    assert_abs_diff_eq!(
+        number(&free["nominal_grid_centre"]["violations"]["joint_limits_s"]),
+        0.0
+    );
+    let limited = optimize_json(&["--alpha-start", "-30"]);
+    assert!(number(&limited["nominal_grid_centre"]["violations"]["joint_limits_s"]) > 0.0);
+}
+
+#[test]
 fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
     let scratch = Scratch::new("optimize-bad");
     let with = |extra: &[&str]| -> Vec<String> {
@@ -588,6 +615,19 @@ fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
             &["--sigma0", "cmaes only"],
         ),
         (&["--optimizer", "simplex"], &["simplex", "ga, cmaes"]),
+        (
+            &["--violation-constant", "-1"],
+            &["--violation-constant -1"],
+        ),
+        (
+            &["--violation-constant", "NaN"],
+            &["--violation-constant NaN"],
+        ),
+        (
+            &["--torque-weights", "1,2"],
+            &["--torque-weights", "expected 4"],
+        ),
+        (&["--torque-weights", "1,-1,1,5"], &["weight"]),
     ] {
         let args = with(extra);
         let args: Vec<&str> = args.iter().map(String::as_str).collect();

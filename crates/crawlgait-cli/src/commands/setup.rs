@@ -135,13 +135,28 @@ pub fn table(
 /// The parameterization and cost from the gait flags (the other cost settings at their
 /// defaults).
 pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> Result<CostModel> {
+    let defaults = CostSection::default();
+    if let Some(cv) = args
+        .violation_constant
+        .filter(|cv| !(cv.is_finite() && *cv >= 0.0))
+    {
+        bail!("--violation-constant {cv}: give a finite number >= 0");
+    }
+    let torque_weights = match &args.torque_weights {
+        Some(spec) => crate::config::parse_torque_weights(spec)?,
+        None => defaults.torque_weights,
+    };
     let section = CostSection {
         parameterization: args.parameterization.clone(),
         alpha_start_deg: args.alpha_start,
         alpha_end_deg: args.alpha_end,
         duration_s: args.duration,
         samples: args.samples,
-        ..CostSection::default()
+        torque_weights,
+        violation_constant: args
+            .violation_constant
+            .unwrap_or(defaults.violation_constant),
+        joint_limits: args.joint_limits.unwrap_or(defaults.joint_limits),
     };
     cost_model_from(model, table, &section)
 }

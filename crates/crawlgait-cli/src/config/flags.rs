@@ -64,7 +64,7 @@ pub fn parse_weights(flag: &str, spec: &str) -> Result<BTreeMap<String, f64>> {
 }
 
 /// Parses `A,K,H,S` (four numbers).
-fn parse_torque_weights(spec: &str) -> Result<[f64; 4]> {
+pub fn parse_torque_weights(spec: &str) -> Result<[f64; 4]> {
     let values = spec
         .split(',')
         .map(|p| {
