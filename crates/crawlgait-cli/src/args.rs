@@ -89,6 +89,9 @@ pub struct GaitArgs {
     /// Samples of the trapezoidal rule over [0, T].
     #[arg(long, default_value_t = 101)]
     pub samples: usize,
+    /// K, the knots per angle of the spline parameterization (2 to 64; the others ignore it).
+    #[arg(long, default_value_t = 5)]
+    pub knots: usize,
     /// Cost weights of the ankle, knee, hip and shoulder pitch squared torques, `A,K,H,S`
     /// (default the seed's 1,1,1,5).
     #[arg(long, value_name = "A,K,H,S", allow_hyphen_values = true)]
@@ -183,6 +186,9 @@ pub struct RunCommand {
     /// Samples of the trapezoidal rule over [0, T] (default 101).
     #[arg(long)]
     pub samples: Option<usize>,
+    /// K, the knots per angle of the spline parameterization (default 5; 2 to 64).
+    #[arg(long)]
+    pub knots: Option<usize>,
     /// Cost weights of the ankle, knee, hip and shoulder pitch squared torques, `A,K,H,S`
     /// (default 1,1,1,5).
     #[arg(long, value_name = "A,K,H,S", allow_hyphen_values = true)]

@@ -17,6 +17,7 @@ use crawlgait_core::export::ExportFormat;
 use crawlgait_core::gait::cost::CostSettings;
 use crawlgait_core::gait::cycle::CycleSettings;
 use crawlgait_core::gait::design::{OptimizerKind, OptimizerTuning};
+use crawlgait_core::gait::spline::NaturalSpline;
 use crawlgait_core::statics::grid::{Grid3, GridAxis};
 use crawlgait_core::units::deg_to_rad;
 use serde::{Deserialize, Serialize};
@@ -173,6 +174,8 @@ pub struct CostSection {
     pub duration_s: f64,
     /// Samples of the trapezoidal rule over [0, T].
     pub samples: usize,
+    /// K, the knots per angle of the `spline` parameterization (2 to 64; the others ignore it).
+    pub knots: usize,
     /// Weights of ankle, knee, hip and shoulder pitch squared torques.
     pub torque_weights: [f64; 4],
     /// C_v: the penalty per second of violation.
@@ -190,6 +193,7 @@ impl Default for CostSection {
             alpha_end_deg: -88.0,
             duration_s: 1.0,
             samples: cost.samples,
+            knots: NaturalSpline::default().knots,
             torque_weights: cost.weights,
             violation_constant: cost.violation_constant,
             joint_limits: cost.joint_limits,

@@ -592,6 +592,38 @@ fn the_cost_flags_of_optimize_change_the_cost() {
 }
 
 #[test]
+fn the_spline_parameterization_takes_its_knots_and_the_table_range() {
+    let outcome = json(&succeed(&[
+        "optimize",
+        "--json",
+        "--theta3",
+        "0:40:10",
+        "--theta4",
+        "-30:15:15",
+        "--alpha",
+        "-90:-30:10",
+        "--max-evaluations",
+        "300",
+        "--parameterization",
+        "spline",
+        "--knots",
+        "4",
+    ]));
+    // K knots for theta3 and theta4, K - 2 inner ones for alpha (its ends are pinned).
+    assert_eq!(outcome["parameters"].as_array().unwrap().len(), 3 * 4 - 2);
+    let p = &outcome["parameterization"];
+    assert_eq!(p["kind"], "natural_spline");
+    assert_eq!(p["knots"], 4);
+    // The bounds are the table's range, as for seed12, not Table 1's.
+    assert_abs_diff_eq!(number(&p["theta3_range_rad"][0]), 0.0);
+    assert_abs_diff_eq!(
+        number(&p["theta3_range_rad"][1]),
+        40.0_f64.to_radians(),
+        epsilon = 1e-12
+    );
+}
+
+#[test]
 fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
     let scratch = Scratch::new("optimize-bad");
     let with = |extra: &[&str]| -> Vec<String> {
@@ -618,6 +650,10 @@ fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
         (
             &["--violation-constant", "-1"],
             &["--violation-constant -1"],
+        ),
+        (
+            &["--parameterization", "spline", "--knots", "1"],
+            &["--knots 1", "2 to 64"],
         ),
         (
             &["--violation-constant", "NaN"],

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use crawlgait_core::gait::cost::CostModel;
-use crawlgait_core::gait::spline::{Code9, GaitParameterization, NaturalSpline, Seed12};
+use crawlgait_core::gait::spline::{Code9, GaitParameterization, MAX_KNOTS, NaturalSpline, Seed12};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::statics::grid::{Grid3, GridAxis};
 use crawlgait_core::statics::quasi_static::StaticsSettings;
@@ -152,6 +152,7 @@ pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> R
         alpha_end_deg: args.alpha_end,
         duration_s: args.duration,
         samples: args.samples,
+        knots: args.knots,
         torque_weights,
         violation_constant: args
             .violation_constant
@@ -198,12 +199,20 @@ pub fn cost_model_from(
             duration_s: duration,
             ..Code9::default()
         }),
-        "spline" => GaitParameterization::NaturalSpline(NaturalSpline {
-            alpha_start_rad: start,
-            alpha_end_rad: end,
-            duration_s: duration,
-            ..NaturalSpline::default()
-        }),
+        "spline" => {
+            let knots = section.knots;
+            if !(2..=MAX_KNOTS).contains(&knots) {
+                bail!("--knots {knots}: give 2 to {MAX_KNOTS} knots per angle");
+            }
+            GaitParameterization::NaturalSpline(NaturalSpline {
+                knots,
+                alpha_start_rad: start,
+                alpha_end_rad: end,
+                duration_s: duration,
+                theta3_range_rad: range(&table.grid.theta3),
+                theta4_range_rad: range(&table.grid.theta4),
+            })
+        }
         other => bail!("--parameterization {other:?}: choose seed12, code9 or spline"),
     };
     CostModel::new(model, table, parameterization, section.to_cost_settings())

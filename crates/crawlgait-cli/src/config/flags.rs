@@ -24,6 +24,7 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("alpha-end", "cost.alpha_end_deg"),
     ("duration", "cost.duration_s"),
     ("samples", "cost.samples"),
+    ("knots", "cost.knots"),
     ("torque-weights", "cost.torque_weights"),
     ("violation-constant", "cost.violation_constant"),
     ("joint-limits", "cost.joint_limits"),
@@ -150,6 +151,7 @@ impl RunConfig {
         take!(f.alpha_end, "cost.alpha_end_deg", self.cost.alpha_end_deg);
         take!(f.duration, "cost.duration_s", self.cost.duration_s);
         take!(f.samples, "cost.samples", self.cost.samples);
+        take!(f.knots, "cost.knots", self.cost.knots);
         if let Some(spec) = &f.torque_weights {
             self.cost.torque_weights = parse_torque_weights(spec)?;
             mark("cost.torque_weights");

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, anyhow};
 use crawlgait_core::export::ExportFormat;
 use crawlgait_core::gait::design::OptimizerKind;
+use crawlgait_core::gait::spline::MAX_KNOTS;
 
 use super::{FLAG_KEYS, RunConfig};
 use crate::args::RunCommand;
@@ -151,6 +152,13 @@ impl Resolved {
         positive("cost.duration_s", cost.duration_s)?;
         if !(2..=100_000).contains(&cost.samples) {
             return Err(self.bad("cost.samples", cost.samples, "must be between 2 and 100000"));
+        }
+        if !(2..=MAX_KNOTS).contains(&cost.knots) {
+            return Err(self.bad(
+                "cost.knots",
+                cost.knots,
+                &format!("must be between 2 and {MAX_KNOTS}"),
+            ));
         }
         for w in cost.torque_weights {
             non_negative("cost.torque_weights", w)?;

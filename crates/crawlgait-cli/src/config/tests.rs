@@ -94,6 +94,7 @@ fn sample_value(flag: &str) -> &'static str {
         "alpha-end" => "-85",
         "duration" => "1.5",
         "samples" => "51",
+        "knots" => "7",
         "torque-weights" => "1,2,3,4",
         "violation-constant" => "1000",
         "joint-limits" => "false",
