@@ -92,6 +92,15 @@ pub struct GaitArgs {
     /// K, the knots per angle of the spline parameterization (2 to 64; the others ignore it).
     #[arg(long, default_value_t = 5)]
     pub knots: usize,
+    /// Weights, C_v and the joint-limit indicator.
+    #[command(flatten)]
+    pub cost: CostFlags,
+}
+
+/// The cost's weights and indicators, shared by `optimize` and `run` (unset: the defaults, or
+/// for `run` the config file's values).
+#[derive(Debug, Args, Clone)]
+pub struct CostFlags {
     /// Cost weights of the ankle, knee, hip and shoulder pitch squared torques, `A,K,H,S`
     /// (default the seed's 1,1,1,5).
     #[arg(long, value_name = "A,K,H,S", allow_hyphen_values = true)]
@@ -189,16 +198,9 @@ pub struct RunCommand {
     /// K, the knots per angle of the spline parameterization (default 5; 2 to 64).
     #[arg(long)]
     pub knots: Option<usize>,
-    /// Cost weights of the ankle, knee, hip and shoulder pitch squared torques, `A,K,H,S`
-    /// (default 1,1,1,5).
-    #[arg(long, value_name = "A,K,H,S", allow_hyphen_values = true)]
-    pub torque_weights: Option<String>,
-    /// C_v, the cost penalty per second of violation (default 1e5).
-    #[arg(long, allow_negative_numbers = true)]
-    pub violation_constant: Option<f64>,
-    /// Whether every joint must stay within its URDF limits in the cost (default true).
-    #[arg(long, value_name = "true|false")]
-    pub joint_limits: Option<bool>,
+    /// Weights, C_v and the joint-limit indicator.
+    #[command(flatten)]
+    pub cost: CostFlags,
     /// ga or cmaes (default cmaes).
     #[arg(long)]
     pub optimizer: Option<String>,

@@ -137,12 +137,13 @@ pub fn table(
 pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> Result<CostModel> {
     let defaults = CostSection::default();
     if let Some(cv) = args
+        .cost
         .violation_constant
         .filter(|cv| !(cv.is_finite() && *cv >= 0.0))
     {
         bail!("--violation-constant {cv}: give a finite number >= 0");
     }
-    let torque_weights = match &args.torque_weights {
+    let torque_weights = match &args.cost.torque_weights {
         Some(spec) => crate::config::parse_torque_weights(spec)?,
         None => defaults.torque_weights,
     };
@@ -155,9 +156,10 @@ pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> R
         knots: args.knots,
         torque_weights,
         violation_constant: args
+            .cost
             .violation_constant
             .unwrap_or(defaults.violation_constant),
-        joint_limits: args.joint_limits.unwrap_or(defaults.joint_limits),
+        joint_limits: args.cost.joint_limits.unwrap_or(defaults.joint_limits),
     };
     cost_model_from(model, table, &section)
 }

@@ -152,16 +152,20 @@ impl RunConfig {
         take!(f.duration, "cost.duration_s", self.cost.duration_s);
         take!(f.samples, "cost.samples", self.cost.samples);
         take!(f.knots, "cost.knots", self.cost.knots);
-        if let Some(spec) = &f.torque_weights {
+        if let Some(spec) = &f.cost.torque_weights {
             self.cost.torque_weights = parse_torque_weights(spec)?;
             mark("cost.torque_weights");
         }
         take!(
-            f.violation_constant,
+            f.cost.violation_constant,
             "cost.violation_constant",
             self.cost.violation_constant
         );
-        take!(f.joint_limits, "cost.joint_limits", self.cost.joint_limits);
+        take!(
+            f.cost.joint_limits,
+            "cost.joint_limits",
+            self.cost.joint_limits
+        );
         take!(f.optimizer, "optimizer.kind", self.optimizer.kind);
         take!(f.seed, "optimizer.seed", self.optimizer.seed);
         take!(
