@@ -90,7 +90,7 @@ pub struct GaitArgs {
     #[arg(long, default_value_t = 101)]
     pub samples: usize,
     /// K, the knots per angle of the spline parameterization (2 to 64; the others ignore it).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub knots: usize,
     /// Weights, C_v and the joint-limit indicator.
     #[command(flatten)]
@@ -140,10 +140,11 @@ pub struct OptimizeCommand {
     #[arg(long, default_value_t = 200_000)]
     pub max_evaluations: u64,
     /// The GA's population (default 200, MATLAB's for more than 5 variables) or CMA-ES's lambda
-    /// for its first run (default 4 + floor(3 ln n), doubled at each restart); 2 to 1000000.
-    #[arg(long, value_name = "N")]
+    /// for its first run (default 4 + floor(3 ln n), doubled at each restart); 2 to 1000000 for
+    /// the GA, 2 to 1000 for CMA-ES.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub population: Option<usize>,
-    /// CMA-ES's initial step size, a fraction of each parameter's range in (0, 1] (default 0.3);
+    /// CMA-ES's initial step size, a fraction of each parameter's range in [1e-9, 1] (default 0.3);
     /// cmaes only.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub sigma0: Option<f64>,
@@ -196,7 +197,7 @@ pub struct RunCommand {
     #[arg(long)]
     pub samples: Option<usize>,
     /// K, the knots per angle of the spline parameterization (default 5; 2 to 64).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub knots: Option<usize>,
     /// Weights, C_v and the joint-limit indicator.
     #[command(flatten)]
@@ -211,10 +212,10 @@ pub struct RunCommand {
     #[arg(long)]
     pub max_evaluations: Option<u64>,
     /// The GA's population (default 200) or CMA-ES's lambda for its first run (default
-    /// 4 + floor(3 ln n)); 2 to 1000000.
-    #[arg(long, value_name = "N")]
+    /// 4 + floor(3 ln n)); 2 to 1000000 (GA) or 1000 (CMA-ES).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub population: Option<usize>,
-    /// CMA-ES's initial step size, a fraction of each parameter's range in (0, 1] (default
+    /// CMA-ES's initial step size, a fraction of each parameter's range in [1e-9, 1] (default
     /// 0.3); cmaes only.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub sigma0: Option<f64>,

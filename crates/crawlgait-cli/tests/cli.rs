@@ -636,12 +636,29 @@ fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
     for (extra, needles) in [
         (
             &["--population", "1"][..],
-            &["--population 1", "between 2 and 1000000"][..],
+            &["--population 1", "between 2 and 1000"][..],
         ),
         (&["--population", "0"], &["--population 0"]),
-        (&["--sigma0", "0"], &["--sigma0 0", "(0, 1]"]),
+        (&["--sigma0", "0"], &["--sigma0 0", "between 1e-9 and 1"]),
         (&["--sigma0", "NaN"], &["--sigma0 NaN"]),
         (&["--sigma0", "1.5"], &["--sigma0 1.5"]),
+        (&["--sigma0", "1e-300"], &["--sigma0 1e-300"]),
+        (&["--population", "-5"], &["--population", "-5"]),
+        // CMA-ES's restarts double its lambda 9 times: a smaller cap than the GA's.
+        (
+            &["--population", "5000"],
+            &["--population 5000", "1000 for Cmaes"],
+        ),
+        (&["--knots", "0"], &["--knots 0"]),
+        (&["--knots", "-1"], &["--knots", "-1"]),
+        (
+            &["--violation-constant", "1e300"],
+            &["--violation-constant 1e300"],
+        ),
+        (
+            &["--torque-weights", "NaN,1,1,5"],
+            &["--torque-weights", "NaN"],
+        ),
         (
             &["--optimizer", "ga", "--sigma0", "0.1"],
             &["--sigma0", "cmaes only"],
@@ -663,7 +680,10 @@ fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
             &["--torque-weights", "1,2"],
             &["--torque-weights", "expected 4"],
         ),
-        (&["--torque-weights", "1,-1,1,5"], &["weight"]),
+        (
+            &["--torque-weights", "1,-1,1,5"],
+            &["--torque-weights", "weight -1"],
+        ),
     ] {
         let args = with(extra);
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -723,6 +743,20 @@ fn bad_gait_files_exit_2_naming_the_file_and_field() {
     play(
         &write("words.json", words.to_string()),
         &["words.json", "'parameters'"],
+    );
+    let mut huge = gait.clone();
+    huge["parameterization"] = serde_json::json!({
+        "kind": "natural_spline",
+        "knots": u64::MAX,
+        "alpha_start_rad": -0.8,
+        "alpha_end_rad": -1.5,
+        "duration_s": 1.0,
+        "theta3_range_rad": [0.0, 0.7],
+        "theta4_range_rad": [-0.5, 0.2],
+    });
+    play(
+        &write("huge.json", huge.to_string()),
+        &["huge.json", "'parameterization' is not valid"],
     );
     let mut unknown = gait.clone();
     unknown["parameterization"] = serde_json::json!({ "kind": "quintic" });

@@ -348,6 +348,11 @@ fn bad_config_files_exit_2_naming_the_file_the_key_and_the_value() {
             &["alpha.toml: cost.alpha_end_deg = -40", "decrease"],
         ),
         (
+            "cv.toml",
+            "[cost]\nviolation_constant = 1e13\n",
+            &["cv.toml: cost.violation_constant", "at most 1e12"],
+        ),
+        (
             "knots.toml",
             "[cost]\nknots = 99\n",
             &["knots.toml: cost.knots = 99", "between 2 and 64"],

@@ -189,6 +189,14 @@ pub fn run(args: &GaitCommand) -> Result<()> {
     if let Some(bad) = params.iter().find(|x| !x.is_finite()) {
         bail!("{}: parameter {bad} is not finite", args.gait.display());
     }
+    // Checked first: the dimension of a malformed parameterization (a knot count near
+    // usize::MAX) would overflow.
+    parameterization.validate().with_context(|| {
+        format!(
+            "{}: field 'parameterization' is not valid",
+            args.gait.display()
+        )
+    })?;
     let expected = parameterization.dimension();
     if params.len() != expected {
         bail!(

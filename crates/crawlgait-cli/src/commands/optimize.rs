@@ -244,10 +244,11 @@ pub fn run(args: &OptimizeCommand) -> Result<()> {
             value,
             reason,
         }) => {
-            let flag = if name == "initial_step_size" {
-                "--sigma0"
-            } else {
-                "--population"
+            // The value as given (Debug prints 1e-300 as such, Display in full).
+            let (flag, value) = match (name.as_str(), args.sigma0, args.population) {
+                ("initial_step_size", Some(s), _) => ("--sigma0", format!("{s:?}")),
+                (_, _, Some(p)) => ("--population", p.to_string()),
+                _ => ("--population", value),
             };
             anyhow::bail!("{flag} {value}: {reason}");
         }

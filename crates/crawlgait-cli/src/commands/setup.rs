@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use crawlgait_core::gait::cost::CostModel;
+use crawlgait_core::gait::cost::{CostModel, MAX_VIOLATION_CONSTANT};
 use crawlgait_core::gait::spline::{Code9, GaitParameterization, MAX_KNOTS, NaturalSpline, Seed12};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::statics::grid::{Grid3, GridAxis};
@@ -139,12 +139,20 @@ pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> R
     if let Some(cv) = args
         .cost
         .violation_constant
-        .filter(|cv| !(cv.is_finite() && *cv >= 0.0))
+        .filter(|cv| !(*cv >= 0.0 && *cv <= MAX_VIOLATION_CONSTANT))
     {
-        bail!("--violation-constant {cv}: give a finite number >= 0");
+        bail!(
+            "--violation-constant {cv:?}: give a number between 0 and {MAX_VIOLATION_CONSTANT:e}"
+        );
     }
     let torque_weights = match &args.cost.torque_weights {
-        Some(spec) => crate::config::parse_torque_weights(spec)?,
+        Some(spec) => {
+            let weights = crate::config::parse_torque_weights(spec)?;
+            if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+                bail!("--torque-weights {spec:?}: weight {w} must be finite and >= 0");
+            }
+            weights
+        }
         None => defaults.torque_weights,
     };
     let section = CostSection {
@@ -182,6 +190,10 @@ pub fn cost_model_from(
             "--alpha-start {alpha_start} --alpha-end {alpha_end}: alpha must decrease from start to end within [-180, 0] degrees"
         );
     }
+    let knots = section.knots;
+    if !(2..=MAX_KNOTS).contains(&knots) {
+        bail!("--knots {knots}: give 2 to {MAX_KNOTS} knots per angle");
+    }
     let duration = section.duration_s;
     if !(duration.is_finite() && duration > 0.0) {
         bail!("--duration {duration}: give a positive number of seconds");
@@ -201,20 +213,14 @@ pub fn cost_model_from(
             duration_s: duration,
             ..Code9::default()
         }),
-        "spline" => {
-            let knots = section.knots;
-            if !(2..=MAX_KNOTS).contains(&knots) {
-                bail!("--knots {knots}: give 2 to {MAX_KNOTS} knots per angle");
-            }
-            GaitParameterization::NaturalSpline(NaturalSpline {
-                knots,
-                alpha_start_rad: start,
-                alpha_end_rad: end,
-                duration_s: duration,
-                theta3_range_rad: range(&table.grid.theta3),
-                theta4_range_rad: range(&table.grid.theta4),
-            })
-        }
+        "spline" => GaitParameterization::NaturalSpline(NaturalSpline {
+            knots: section.knots,
+            alpha_start_rad: start,
+            alpha_end_rad: end,
+            duration_s: duration,
+            theta3_range_rad: range(&table.grid.theta3),
+            theta4_range_rad: range(&table.grid.theta4),
+        }),
         other => bail!("--parameterization {other:?}: choose seed12, code9 or spline"),
     };
     CostModel::new(model, table, parameterization, section.to_cost_settings())

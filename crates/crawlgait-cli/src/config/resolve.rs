@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow};
 use crawlgait_core::export::ExportFormat;
+use crawlgait_core::gait::cost::MAX_VIOLATION_CONSTANT;
 use crawlgait_core::gait::design::OptimizerKind;
 use crawlgait_core::gait::spline::MAX_KNOTS;
 
@@ -164,6 +165,13 @@ impl Resolved {
             non_negative("cost.torque_weights", w)?;
         }
         non_negative("cost.violation_constant", cost.violation_constant)?;
+        if cost.violation_constant > MAX_VIOLATION_CONSTANT {
+            return Err(self.bad(
+                "cost.violation_constant",
+                cost.violation_constant,
+                &format!("must be at most {MAX_VIOLATION_CONSTANT:e}"),
+            ));
+        }
         self.optimizer_kind()?;
         const TOML_MAX: u64 = i64::MAX as u64;
         if c.optimizer.seed > TOML_MAX {

@@ -65,6 +65,10 @@ mod tests;
 pub use passes::CostScratch;
 use passes::SampleWeights;
 
+/// The largest C_v [`CostSettings`] accepts: far above any torque cost (the seed's 1e5 is
+/// already), and low enough that C_v times a violation time stays finite.
+pub const MAX_VIOLATION_CONSTANT: f64 = 1e12;
+
 /// Settings of the cost (4.29-4.35).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -110,11 +114,11 @@ impl CostSettings {
                 ));
             }
         }
-        if !(self.violation_constant.is_finite() && self.violation_constant >= 0.0) {
+        if !(self.violation_constant >= 0.0 && self.violation_constant <= MAX_VIOLATION_CONSTANT) {
             return Err(Error::invalid_parameter(
                 "violation constant C_v",
                 self.violation_constant,
-                "must be finite and >= 0",
+                format!("must be between 0 and {MAX_VIOLATION_CONSTANT:e}"),
             ));
         }
         Ok(())
@@ -463,10 +467,19 @@ impl CostModel {
             if pose.hip_height_m < self.hip_threshold_m {
                 v.hip_height_s += weight;
             }
-            if self.settings.joint_limits && pose.joint_limit_margin_rad < -INDICATOR_TOLERANCE {
+            // (No finite margin or body point: nothing to violate, as with the infinities
+            // they stand for.)
+            if self.settings.joint_limits
+                && pose
+                    .joint_limit_margin_rad
+                    .is_some_and(|m| m < -INDICATOR_TOLERANCE)
+            {
                 v.joint_limits_s += weight;
             }
-            if pose.lowest_body_point_m < -INDICATOR_TOLERANCE {
+            if pose
+                .lowest_body_point_m
+                .is_some_and(|h| h < -INDICATOR_TOLERANCE)
+            {
                 v.body_in_floor_s += weight;
             }
         }
@@ -503,11 +516,13 @@ pub struct SampledPose {
     pub joints_rad: Vec<f64>,
     /// Hip height above the floor (m).
     pub hip_height_m: f64,
-    /// The smallest distance of a moving joint to its nearer URDF limit (rad for revolute
-    /// joints; negative: beyond it).
-    pub joint_limit_margin_rad: f64,
+    /// The smallest distance of a moving joint to its nearer URDF limit (rad; negative: beyond
+    /// it). `None` when no moving joint has finite limits. (The Nao's joints are all revolute;
+    /// a prismatic joint's margin would count in m.)
+    pub joint_limit_margin_rad: Option<f64>,
     /// Height of the lowest point of the robot's collision shapes (m; negative: in the floor).
-    pub lowest_body_point_m: f64,
+    /// `None` for a robot without collision shapes.
+    pub lowest_body_point_m: Option<f64>,
 }
 
 impl CostModel {
@@ -546,8 +561,10 @@ impl CostModel {
                 .map(|(planar, _)| SampledPose {
                     joints_rad: q.clone(),
                     hip_height_m: planar.points[3][1],
-                    joint_limit_margin_rad: limit_margin(&model.robot, &moving, &q),
-                    lowest_body_point_m: collision_height_range(&model.robot, &ws).0,
+                    joint_limit_margin_rad: Some(limit_margin(&model.robot, &moving, &q))
+                        .filter(|m| m.is_finite()),
+                    lowest_body_point_m: Some(collision_height_range(&model.robot, &ws).0)
+                        .filter(|h| h.is_finite()),
                 });
             gait.poses.push(pose);
         }

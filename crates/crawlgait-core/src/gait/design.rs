@@ -47,15 +47,24 @@ impl std::str::FromStr for OptimizerKind {
 /// 200 MB.
 pub const MAX_POPULATION: usize = 1_000_000;
 
+/// The largest first-run population [`OptimizerTuning`] accepts for CMA-ES: its 9 IPOP restarts
+/// double it, up to 512 times this.
+pub const MAX_CMAES_POPULATION: usize = 1000;
+
+/// The smallest CMA-ES initial step size [`OptimizerTuning`] accepts (a smaller one stops the
+/// search at once, by its own step-size tolerance).
+pub const MIN_INITIAL_STEP_SIZE: f64 = 1e-9;
+
 /// The optimizer settings a user may change; `None` keeps the optimizer's own default.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct OptimizerTuning {
-    /// The GA's population size (MATLAB's default: 200 for more than 5 variables) or CMA-ES's
-    /// lambda for its first run (default 4 + floor(3 ln n), doubled at each IPOP restart):
-    /// 2 to [`MAX_POPULATION`].
+    /// The GA's population size (MATLAB's default: 200 for more than 5 variables; 2 to
+    /// [`MAX_POPULATION`]) or CMA-ES's lambda for its first run (default 4 + floor(3 ln n),
+    /// doubled at each IPOP restart; 2 to [`MAX_CMAES_POPULATION`]).
     pub population_size: Option<usize>,
     /// CMA-ES's initial step size sigma0, as a fraction of each coordinate's range (default
-    /// 0.3): in (0, 1]. The GA has no step size, so setting it with the GA is an error.
+    /// 0.3): [`MIN_INITIAL_STEP_SIZE`] to 1. The GA has no step size, so setting it with the GA
+    /// is an error.
     pub initial_step_size: Option<f64>,
 }
 
@@ -63,11 +72,15 @@ impl OptimizerTuning {
     /// Checks the settings for `optimizer`; the errors name the field and its value.
     pub fn validate(&self, optimizer: OptimizerKind) -> Result<()> {
         if let Some(size) = self.population_size {
-            if !(2..=MAX_POPULATION).contains(&size) {
+            let max = match optimizer {
+                OptimizerKind::Ga => MAX_POPULATION,
+                OptimizerKind::Cmaes => MAX_CMAES_POPULATION,
+            };
+            if !(2..=max).contains(&size) {
                 return Err(Error::invalid_parameter(
                     "population_size",
                     size,
-                    format!("must be between 2 and {MAX_POPULATION}"),
+                    format!("must be between 2 and {max} for {optimizer:?}"),
                 ));
             }
         }
@@ -79,12 +92,14 @@ impl OptimizerTuning {
                     "applies to cmaes only: the GA has no step size",
                 ));
             }
-            // `!(0 < step <= 1)`, so that NaN is refused too.
-            if !(step > 0.0 && step <= 1.0) {
+            // (`contains` is false for NaN.)
+            if !(MIN_INITIAL_STEP_SIZE..=1.0).contains(&step) {
                 return Err(Error::invalid_parameter(
                     "initial_step_size",
                     step,
-                    "must be in (0, 1] (a fraction of each coordinate's range)",
+                    format!(
+                        "must be between {MIN_INITIAL_STEP_SIZE:e} and 1 (a fraction of each coordinate's range)"
+                    ),
                 ));
             }
         }
@@ -343,7 +358,9 @@ pub fn compare_ga_and_cmaes(
 
 #[cfg(test)]
 mod tests {
-    use super::{MAX_POPULATION, OptimizerKind, OptimizerTuning};
+    use super::{
+        MAX_CMAES_POPULATION, MAX_POPULATION, MIN_INITIAL_STEP_SIZE, OptimizerKind, OptimizerTuning,
+    };
     use crate::Error;
 
     fn refused(tuning: OptimizerTuning, kind: OptimizerKind) -> String {
@@ -355,19 +372,21 @@ mod tests {
 
     #[test]
     fn tuning_is_checked_for_its_optimizer() {
-        let both = [OptimizerKind::Ga, OptimizerKind::Cmaes];
-        for kind in both {
+        for (kind, max) in [
+            (OptimizerKind::Ga, MAX_POPULATION),
+            (OptimizerKind::Cmaes, MAX_CMAES_POPULATION),
+        ] {
             assert!(OptimizerTuning::default().validate(kind).is_ok());
             let population = |n| OptimizerTuning {
                 population_size: Some(n),
                 ..OptimizerTuning::default()
             };
             assert!(population(2).validate(kind).is_ok());
-            assert!(population(MAX_POPULATION).validate(kind).is_ok());
+            assert!(population(max).validate(kind).is_ok());
             assert_eq!(refused(population(1), kind), "population_size=1");
             assert_eq!(
-                refused(population(MAX_POPULATION + 1), kind),
-                format!("population_size={}", MAX_POPULATION + 1)
+                refused(population(max + 1), kind),
+                format!("population_size={}", max + 1)
             );
         }
         let step = |s| OptimizerTuning {
@@ -375,8 +394,12 @@ mod tests {
             ..OptimizerTuning::default()
         };
         assert!(step(1.0).validate(OptimizerKind::Cmaes).is_ok());
-        assert!(step(1e-6).validate(OptimizerKind::Cmaes).is_ok());
-        for bad in [0.0, -0.1, 1.5, f64::NAN, f64::INFINITY] {
+        assert!(
+            step(MIN_INITIAL_STEP_SIZE)
+                .validate(OptimizerKind::Cmaes)
+                .is_ok()
+        );
+        for bad in [0.0, 5e-324, 1e-10, -0.1, 1.5, f64::NAN, f64::INFINITY] {
             assert!(
                 refused(step(bad), OptimizerKind::Cmaes).starts_with("initial_step_size="),
                 "{bad}"
