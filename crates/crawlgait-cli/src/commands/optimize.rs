@@ -195,7 +195,8 @@ pub fn outcome_text(cost: &CostModel, o: &Outcome) -> String {
     s
 }
 
-/// Adds the exact re-check of the optimized gait's indicators on full-body poses.
+/// Adds the optimized gait's full-body poses at the cost's sample times (`trajectory`) and the
+/// re-check of its indicators on them (`optimized_exact_violations`).
 pub fn add_exact_check(
     model: &crawlgait_core::kinematics::crawl_model::CrawlModel,
     cost: &CostModel,
@@ -203,30 +204,21 @@ pub fn add_exact_check(
     value: &mut Value,
     text: &mut String,
 ) -> Result<()> {
+    let x = &outcome.optimized.result.x;
+    // The poses are solved once, for both the re-check and the trajectory.
+    let gait = cost
+        .sampled_gait(model, x)
+        .context("sampling the optimized gait's poses")?;
     let exact = cost
-        .exact_violations(model, &outcome.optimized.result.x)
+        .exact_violations_on(&gait, x)
         .context("re-checking the optimized gait on exact poses")?;
+    value["trajectory"] = serde_json::to_value(gait)?;
     value["optimized_exact_violations"] = serde_json::to_value(exact)?;
     value["optimized_exact_violations"]["total_s"] = json!(exact.total_s());
     *text += &format!(
         "  exact re-check of the optimized gait on full-body poses: {:.3} s of violation\n",
         exact.total_s()
     );
-    Ok(())
-}
-
-/// Adds the optimized gait's closed-chain phase, sampled at the cost's times with the full-body
-/// joints of each pose, as `trajectory`.
-pub fn add_trajectory(
-    model: &crawlgait_core::kinematics::crawl_model::CrawlModel,
-    cost: &CostModel,
-    outcome: &Outcome,
-    value: &mut Value,
-) -> Result<()> {
-    let gait = cost
-        .sampled_gait(model, &outcome.optimized.result.x)
-        .context("sampling the optimized gait's poses")?;
-    value["trajectory"] = serde_json::to_value(gait)?;
     Ok(())
 }
 
@@ -268,7 +260,6 @@ pub fn run(args: &OptimizeCommand) -> Result<()> {
     let mut value = outcome_json(&cost, &outcome);
     let mut text = outcome_text(&cost, &outcome);
     add_exact_check(&model, &cost, &outcome, &mut value, &mut text)?;
-    add_trajectory(&model, &cost, &outcome, &mut value)?;
     if let Some(path) = &args.out {
         crawlgait_core::io::write_atomic(path, serde_json::to_string_pretty(&value)?.as_bytes())
             .with_context(|| format!("writing {path:?}"))?;

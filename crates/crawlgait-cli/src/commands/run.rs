@@ -108,7 +108,6 @@ pub fn run(args: &RunCommand) -> Result<()> {
     let mut value = optimize::outcome_json(&cost, &outcome);
     let mut text = optimize::outcome_text(&cost, &outcome);
     optimize::add_exact_check(model, &cost, &outcome, &mut value, &mut text)?;
-    optimize::add_trajectory(model, &cost, &outcome, &mut value)?;
     value["settings"] = serde_json::to_value(&used)?;
     let gait_path = dir.join("gait.json");
     super::write_file(&gait_path, serde_json::to_string_pretty(&value)?.as_bytes())?;

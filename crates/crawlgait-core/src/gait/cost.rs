@@ -450,7 +450,12 @@ impl CostModel {
     /// sample (hip height, joint limits, body in the floor; the range and rate indicators are
     /// exact already). Returns the violation times (s).
     pub fn exact_violations(&self, model: &CrawlModel, params: &[f64]) -> Result<Violations> {
-        let gait = self.sampled_gait(model, params)?;
+        self.exact_violations_on(&self.sampled_gait(model, params)?, params)
+    }
+
+    /// [`CostModel::exact_violations`] on poses already sampled: `gait` is
+    /// [`CostModel::sampled_gait`] of the same `params`.
+    pub fn exact_violations_on(&self, gait: &SampledGait, params: &[f64]) -> Result<Violations> {
         let interpolated = self.evaluate(params, &mut self.scratch())?.violations;
         let mut v = Violations {
             hip_height_s: 0.0,
