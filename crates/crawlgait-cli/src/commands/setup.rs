@@ -136,6 +136,13 @@ pub fn table(
 /// defaults).
 pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> Result<CostModel> {
     let defaults = CostSection::default();
+    // The flags' checks (`run` checks the same settings by config key in `config::resolve`).
+    if !(2..=MAX_KNOTS).contains(&args.knots) {
+        bail!(
+            "--knots {}: give 2 to {MAX_KNOTS} knots per angle",
+            args.knots
+        );
+    }
     if let Some(cv) = args
         .cost
         .violation_constant
@@ -189,10 +196,6 @@ pub fn cost_model_from(
         bail!(
             "--alpha-start {alpha_start} --alpha-end {alpha_end}: alpha must decrease from start to end within [-180, 0] degrees"
         );
-    }
-    let knots = section.knots;
-    if !(2..=MAX_KNOTS).contains(&knots) {
-        bail!("--knots {knots}: give 2 to {MAX_KNOTS} knots per angle");
     }
     let duration = section.duration_s;
     if !(duration.is_finite() && duration > 0.0) {
