@@ -30,6 +30,48 @@ pub enum Command {
     Bench(BenchCommand),
     /// The whole crawl cycle from a gait file, checked frame by frame and exported.
     Gait(GaitCommand),
+    /// Play a motion file on the robot in the physics engine and measure it.
+    Simulate(SimulateCommand),
+}
+
+/// The physics settings a user may change (the rest are in `crawlgait_sim::SimSettings`, with
+/// their defaults and sources).
+#[derive(Debug, Args, Clone, Default)]
+pub struct PhysicsArgs {
+    /// Friction coefficient of the floor and the robot: one value or a comma-separated list,
+    /// each simulated (in parallel) and reported (default 0.4,0.7,1.0).
+    #[arg(long = "friction", value_name = "MU[,MU...]")]
+    pub friction: Option<String>,
+    /// Motor torque limits are this multiple of the URDF effort (default 1).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub effort_scale: Option<f64>,
+    /// Engine time step in seconds (default 0.001).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub time_step: Option<f64>,
+    /// Cycles to simulate (default 20).
+    #[arg(long, value_name = "N")]
+    pub cycles: Option<usize>,
+}
+
+/// `crawlgait simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateCommand {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotChoice,
+    /// The motion: a crawlgait trajectory JSON file (`cycle.json` of `crawlgait run`, or
+    /// `crawlgait gait --format json`).
+    #[arg(long, value_name = "FILE")]
+    pub motion: PathBuf,
+    /// Physics settings.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
+    /// Write the measurements (every run) to this JSON file.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Print the measurements as JSON instead of a summary.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Grid and statics settings of the torque table.

@@ -50,6 +50,7 @@
 mod body_state;
 mod contacts;
 mod paths;
+mod planned;
 mod resting;
 
 use serde::{Deserialize, Serialize};
@@ -695,6 +696,7 @@ impl Cycle {
         metadata.insert("forward_distance_m".into(), self.forward_distance_m.into());
         metadata.insert("speed_m_s".into(), self.speed_m_s.into());
         metadata.insert("cycles".into(), self.cycles.into());
+        metadata.insert("planned".into(), self.planned_metadata(robot));
         Ok(Trajectory {
             names: robot.joints().iter().map(|j| j.name.clone()).collect(),
             times_s: self.frames.iter().map(|f| f.time_s).collect(),
