@@ -158,6 +158,10 @@ pub struct SimSummary {
     pub max_at_limit_fraction: f64,
     /// The joint with that share.
     pub max_at_limit_joint: String,
+    /// Largest torque any unsaturated motor applied beyond its limit within a step, as a
+    /// fraction of the limit (the implicit servo's end-of-step damping; see
+    /// [`crate::servo`]).
+    pub max_limit_overshoot_fraction: f64,
     /// The root's displacement (m) during the settle, a sign of a start that does not rest.
     pub settle_drift_m: f64,
     /// Simulated seconds per wall-clock second (settle included).

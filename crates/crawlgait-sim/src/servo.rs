@@ -1,9 +1,18 @@
 //! The motors: a position servo per actuated joint, its torque clipped to the effort limit.
 //!
-//! `tau = clamp(k_p (q_target - q) + k_d (v_target - v), -limit, limit)`, evaluated every
-//! engine step from the measured joint state and applied as an explicit joint torque, so the
-//! torque each motor applies is known exactly (it is the number we computed). Mimic followers
-//! have no motor of their own: the engine's coupling carries them with their leader.
+//! `tau = k_p (q_target - q) + k_d (v_target - v)`, within `[-limit, limit]`.
+//!
+//! Each step the law is evaluated on the measured state. While it stays within the limit, the
+//! motor is the engine's implicit joint spring and damper (stiffness `k_p` at rest position
+//! `q_target`, damping `k_d`, and the feed-forward `k_d v_target` as an explicit torque): the
+//! engine solves the step with the end-of-step velocity `v+`, so a stiff servo on a light link
+//! or in a closed chain stays stable, and the torque it applied is exactly
+//! `k_p (q_target - q) - (k_p dt + k_d) v+ + k_d v_target` ([`applied_torque`]). Where the law
+//! asks for more than the limit, the motor applies the limit as an explicit torque that step
+//! (a saturated motor is a torque source). The implicit torque can exceed the limit by
+//! `(k_p dt + k_d) |v+ - v|` within a step; [`crate::SimReport`] says by how much at most.
+//! Mimic followers have no motor of their own: the engine's coupling carries them with their
+//! leader.
 
 use crawlgait_core::kinematics::forward::forward_kinematics;
 use crawlgait_core::model::{RobotModel, Workspace};
@@ -28,8 +37,45 @@ pub struct ServoGains {
     /// The subtree inertia about the axis in the neutral pose the gains are derived from
     /// (kg m^2, armature included).
     pub inertia_kg_m2: f64,
-    /// Whether `kp` was lowered to keep the servo stable at this time step.
-    pub stiffness_capped: bool,
+}
+
+/// What a motor does in one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ServoCommand {
+    /// No motor (a mimic follower).
+    Off,
+    /// Within its limit: the engine's implicit spring-damper toward `target_rad`, plus an
+    /// explicit feed-forward torque.
+    Implicit {
+        /// Stiffness (N m/rad).
+        kp: f64,
+        /// Damping (N m s/rad).
+        kd: f64,
+        /// Rest position (rad).
+        target_rad: f64,
+        /// Explicit torque added (N m): `kd * v_target`.
+        feed_forward_nm: f64,
+    },
+    /// At its limit: this explicit torque (N m).
+    Saturated {
+        /// The torque.
+        torque_nm: f64,
+    },
+}
+
+/// The torque (N m) a command applied over a step that started at position `q` (rad) and ended
+/// with velocity `v_next` (rad/s), for a time step `dt` (s).
+pub fn applied_torque(command: &ServoCommand, q: f64, v_next: f64, dt: f64) -> f64 {
+    match *command {
+        ServoCommand::Off => 0.0,
+        ServoCommand::Implicit {
+            kp,
+            kd,
+            target_rad,
+            feed_forward_nm,
+        } => kp * (target_rad - q) - (kp * dt + kd) * v_next + feed_forward_nm,
+        ServoCommand::Saturated { torque_nm } => torque_nm,
+    }
 }
 
 /// Inertia (kg m^2) of the subtree moved by joint `j` about its axis, with `ws` after forward
@@ -59,7 +105,6 @@ pub fn servo_gains(model: &RobotModel, settings: &SimSettings) -> Vec<ServoGains
     let q = model.neutral_configuration();
     forward_kinematics(model, &mut ws, &IsometryMatrix3::identity(), &q);
     let s = &settings.servo;
-    let omega_max = s.max_frequency_time_step_product / settings.time_step_s;
     model
         .joints()
         .iter()
@@ -67,9 +112,7 @@ pub fn servo_gains(model: &RobotModel, settings: &SimSettings) -> Vec<ServoGains
         .map(|(j, joint)| {
             let inertia = subtree_axis_inertia(model, &ws, j) + s.armature_kg_m2;
             let limit = joint.limits.effort * settings.effort_scale;
-            let wanted = s.position_gain_per_effort * limit;
-            let cap = inertia * omega_max * omega_max;
-            let kp = wanted.min(cap);
+            let kp = s.position_gain_per_effort * limit;
             ServoGains {
                 joint: joint.name.clone(),
                 actuated: joint.mimic.is_none(),
@@ -77,33 +120,43 @@ pub fn servo_gains(model: &RobotModel, settings: &SimSettings) -> Vec<ServoGains
                 kd_nm_s_per_rad: 2.0 * s.damping_ratio * (kp * inertia).sqrt(),
                 limit_nm: limit,
                 inertia_kg_m2: inertia,
-                stiffness_capped: cap < wanted,
             }
         })
         .collect()
 }
 
-/// The torques of every servo (model order) for the measured state `q`, `v` and the targets.
-/// Returns in `saturated[j]` whether joint `j`'s torque was clipped.
-pub fn servo_torques(
+/// Every motor's command (model order) for the measured state `q`, `v` and the targets;
+/// `saturated[j]` tells whether joint `j`'s law asked for more than its limit.
+pub fn servo_commands(
     gains: &[ServoGains],
     q: &[f64],
     v: &[f64],
     q_target: &[f64],
     v_target: &[f64],
-    tau: &mut [f64],
+    commands: &mut [ServoCommand],
     saturated: &mut [bool],
 ) {
     for j in 0..gains.len() {
         let g = &gains[j];
         if !g.actuated {
+            commands[j] = ServoCommand::Off;
             saturated[j] = false;
-            tau[j] = 0.0;
             continue;
         }
-        let raw = g.kp_nm_per_rad * (q_target[j] - q[j]) + g.kd_nm_s_per_rad * (v_target[j] - v[j]);
-        let clipped = raw.clamp(-g.limit_nm, g.limit_nm);
-        saturated[j] = raw.abs() > g.limit_nm;
-        tau[j] = clipped;
+        let (kp, kd) = (g.kp_nm_per_rad, g.kd_nm_s_per_rad);
+        let wanted = kp * (q_target[j] - q[j]) + kd * (v_target[j] - v[j]);
+        saturated[j] = wanted.abs() > g.limit_nm;
+        commands[j] = if saturated[j] {
+            ServoCommand::Saturated {
+                torque_nm: wanted.clamp(-g.limit_nm, g.limit_nm),
+            }
+        } else {
+            ServoCommand::Implicit {
+                kp,
+                kd,
+                target_rad: q_target[j],
+                feed_forward_nm: kd * v_target[j],
+            }
+        };
     }
 }

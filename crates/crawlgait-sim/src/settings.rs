@@ -10,11 +10,8 @@ use crate::error::{Result, SimError};
 ///
 /// The gains are derived per joint from the robot, not tuned per gait:
 /// `k_p = position_gain_per_effort * effort` (so the motor saturates at a tracking error of
-/// `1 / position_gain_per_effort` rad), capped so that the servo's natural frequency on the
-/// joint's own subtree inertia stays below `max_frequency_time_step_product / time_step_s` (the
-/// explicit PD law is then stable on the engine's semi-implicit integrator); and
-/// `k_d = 2 * damping_ratio * sqrt(k_p * I)` with `I` that subtree inertia about the axis in the
-/// neutral pose.
+/// `1 / position_gain_per_effort` rad) and `k_d = 2 * damping_ratio * sqrt(k_p * I)` with `I`
+/// the joint's subtree inertia about its axis in the neutral pose (see [`crate::servo`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ServoSettings {
@@ -24,9 +21,6 @@ pub struct ServoSettings {
     pub position_gain_per_effort: f64,
     /// Damping ratio of the PD law on the joint's subtree inertia (default 0.7).
     pub damping_ratio: f64,
-    /// Largest servo natural frequency times the time step (default 0.3; the explicit PD law
-    /// on a semi-implicit Euler integrator is stable below 2).
-    pub max_frequency_time_step_product: f64,
     /// Reflected rotor inertia added to every joint (kg m^2, default 0: the Nao's rotor
     /// inertias are not in its URDF).
     pub armature_kg_m2: f64,
@@ -37,7 +31,6 @@ impl Default for ServoSettings {
         Self {
             position_gain_per_effort: 20.0,
             damping_ratio: 0.7,
-            max_frequency_time_step_product: 0.3,
             armature_kg_m2: 0.0,
         }
     }
@@ -154,12 +147,6 @@ impl SimSettings {
             v.damping_ratio,
             (0.0..=10.0).contains(&v.damping_ratio),
             "must be in [0, 10]",
-        )?;
-        check(
-            "servo.max_frequency_time_step_product",
-            v.max_frequency_time_step_product,
-            v.max_frequency_time_step_product > 0.0 && v.max_frequency_time_step_product <= 1.5,
-            "must be in (0, 1.5]",
         )?;
         check(
             "servo.armature_kg_m2",

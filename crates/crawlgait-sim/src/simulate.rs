@@ -13,7 +13,7 @@ use crate::report::{
     BodyContact, ContactSlip, Criterion, JointStats, JointTrace, RootPath, SegmentReport,
     SimReport, SimSummary,
 };
-use crate::servo::{servo_gains, servo_torques};
+use crate::servo::{ServoCommand, applied_torque, servo_commands, servo_gains};
 use crate::settings::SimSettings;
 use crate::world::RobotWorld;
 
@@ -166,7 +166,10 @@ pub fn simulate(
     let (mut q, mut v) = (vec![0.0; nq], vec![0.0; nq]);
     let (mut q_ref, mut v_ref) = (vec![0.0; nq], vec![0.0; nq]);
     let mut tau = vec![0.0; nq];
+    let mut commands = vec![ServoCommand::Off; nq];
     let mut saturated = vec![false; nq];
+    let mut v_next = vec![0.0; nq];
+    let mut overshoot = 0.0f64;
     let mut normal = vec![0.0; nb];
     let mut steps = 0usize;
 
@@ -176,8 +179,16 @@ pub fn simulate(
     for _ in 0..settle_steps {
         world.joint_positions(&mut q);
         world.joint_velocities(&mut v);
-        servo_torques(&gains, &q, &v, &q_ref, &v_ref, &mut tau, &mut saturated);
-        world.set_joint_torques(&tau);
+        servo_commands(
+            &gains,
+            &q,
+            &v,
+            &q_ref,
+            &v_ref,
+            &mut commands,
+            &mut saturated,
+        );
+        world.set_servo_commands(&commands);
         world.step()?;
         steps += 1;
     }
@@ -308,10 +319,25 @@ pub fn simulate(
         }
 
         motion.targets(t_in, &mut q_ref, &mut v_ref);
-        servo_torques(&gains, &q, &v, &q_ref, &v_ref, &mut tau, &mut saturated);
-        world.set_joint_torques(&tau);
+        servo_commands(
+            &gains,
+            &q,
+            &v,
+            &q_ref,
+            &v_ref,
+            &mut commands,
+            &mut saturated,
+        );
+        world.set_servo_commands(&commands);
         world.step()?;
         steps += 1;
+        world.joint_velocities(&mut v_next);
+        for j in 0..nq {
+            tau[j] = applied_torque(&commands[j], q[j], v_next[j], dt);
+            if gains[j].limit_nm > 0.0 {
+                overshoot = overshoot.max(tau[j].abs() / gains[j].limit_nm - 1.0);
+            }
+        }
         world.floor_normal_forces(&mut normal);
 
         for j in 0..nq {
@@ -460,6 +486,7 @@ pub fn simulate(
         max_position_limit_excess_joint: limit_excess.1.map(|j| model.joints()[j].name.clone()),
         max_at_limit_fraction,
         max_at_limit_joint,
+        max_limit_overshoot_fraction: overshoot.max(0.0),
         settle_drift_m,
         real_time_factor: if wall_time_s > 0.0 {
             simulated_s / wall_time_s

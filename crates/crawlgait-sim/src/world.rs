@@ -27,6 +27,7 @@ use rapier3d_f64::prelude::*;
 
 use crate::convert::{to_isometry, to_pose, to_vector};
 use crate::error::{Result, SimError};
+use crate::servo::ServoCommand;
 use crate::settings::SimSettings;
 
 /// Lets every contact through except the excluded pairs of robot bodies.
@@ -366,9 +367,44 @@ impl<'m> RobotWorld<'m> {
         nalgebra::Vector3::new(v.x, v.y, v.z)
     }
 
-    /// Sets the motor torque of every joint (N m, model order) for the next step: a pair of
-    /// equal and opposite torques about the joint's world axis on its child and parent bodies,
-    /// which is exactly a generalized force `tau[j]` on joint `j` and nothing else.
+    /// Sets every motor's command (model order) for the next step: implicit springs and
+    /// dampers in the engine's joints, and explicit torques as a pair of equal and opposite
+    /// torques about the joint's world axis on its child and parent bodies (exactly a
+    /// generalized force on that joint and nothing else).
+    pub fn set_servo_commands(&mut self, commands: &[ServoCommand]) {
+        let mut explicit = vec![0.0; commands.len()];
+        let links = self.links.clone();
+        let model = self.model;
+        let mb = self.multibody_mut();
+        for (j, joint) in model.joints().iter().enumerate() {
+            let Some(link) = mb.link_mut(links[joint.child_body]) else {
+                continue;
+            };
+            let dof = link.assembly_id();
+            let (stiffness, rest, damping) = match commands[j] {
+                ServoCommand::Off => (0.0, 0.0, 0.0),
+                ServoCommand::Implicit {
+                    kp,
+                    kd,
+                    target_rad,
+                    feed_forward_nm,
+                } => {
+                    explicit[j] = feed_forward_nm;
+                    (kp, target_rad, kd)
+                }
+                ServoCommand::Saturated { torque_nm } => {
+                    explicit[j] = torque_nm;
+                    (0.0, 0.0, 0.0)
+                }
+            };
+            link.joint.set_spring(3, stiffness, rest);
+            mb.damping_mut()[dof] = damping;
+        }
+        self.set_joint_torques(&explicit);
+    }
+
+    /// Sets an explicit motor torque on every joint (N m, model order) for the next step, as
+    /// [`RobotWorld::set_servo_commands`] applies them; clears every implicit servo.
     pub fn set_joint_torques(&mut self, tau: &[f64]) {
         for &h in &self.bodies {
             self.world.bodies[h].reset_torques(false);
@@ -384,6 +420,25 @@ impl<'m> RobotWorld<'m> {
             self.world.bodies[child].add_torque(torque, false);
             self.world.bodies[self.bodies[joint.parent_body]].add_torque(-torque, false);
         }
+    }
+
+    /// Removes every implicit servo (springs and dampers) from the joints.
+    pub fn clear_servos(&mut self) {
+        let links = self.links.clone();
+        let model = self.model;
+        let mb = self.multibody_mut();
+        for joint in model.joints() {
+            if let Some(link) = mb.link_mut(links[joint.child_body]) {
+                let dof = link.assembly_id();
+                link.joint.set_spring(3, 0.0, 0.0);
+                mb.damping_mut()[dof] = 0.0;
+            }
+        }
+    }
+
+    /// The time step (s).
+    pub fn time_step_s(&self) -> f64 {
+        self.world.integration_parameters.dt
     }
 
     /// Advances one time step; a non-finite state is an error naming the body.

@@ -1,0 +1,221 @@
+//! The simulator tested as a simulator: free fall, a pendulum's torque at rest, the prone Nao
+//! at rest on a closed-chain pose, and the same bits for the same inputs.
+
+use crawlgait_core::kinematics::crawl_model::CrawlModel;
+use crawlgait_core::kinematics::crawl_pose::closed_chain_configuration;
+use crawlgait_core::model::RobotModel;
+use crawlgait_core::model::urdf::from_urdf_str;
+use crawlgait_sim::servo::{ServoCommand, applied_torque, servo_commands, servo_gains};
+use crawlgait_sim::{RobotWorld, SimSettings};
+use nalgebra::{IsometryMatrix3, Translation3};
+
+/// A heavy box with a rod on a pitch joint: the rod's centre of mass `l` = 0.2 m along x from
+/// the joint, its mass `m` = 0.5 kg.
+const PENDULUM: &str = r#"<robot name="pendulum">
+  <link name="base">
+    <inertial><origin xyz="0 0 0"/><mass value="50"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <collision><geometry><box size="0.4 0.4 0.1"/></geometry></collision>
+  </link>
+  <link name="rod">
+    <inertial><origin xyz="0.2 0 0"/><mass value="0.5"/>
+      <inertia ixx="1e-4" ixy="0" ixz="0" iyy="2e-3" iyz="0" izz="2e-3"/></inertial>
+    <collision><origin xyz="0.2 0 0"/><geometry><sphere radius="0.01"/></geometry></collision>
+  </link>
+  <joint name="pitch" type="revolute">
+    <parent link="base"/><child link="rod"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="5" velocity="10"/>
+  </joint>
+</robot>"#;
+
+/// One step of every servo toward `target` (zero target speed); returns the torques applied.
+fn servo_step(world: &mut RobotWorld, target: &[f64]) -> (Vec<f64>, Vec<bool>) {
+    let model = world.model();
+    let settings = SimSettings::default();
+    let gains = servo_gains(model, &settings);
+    let n = model.nq();
+    let (mut q, mut v, mut v_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut commands = vec![ServoCommand::Off; n];
+    let mut saturated = vec![false; n];
+    world.joint_positions(&mut q);
+    world.joint_velocities(&mut v);
+    servo_commands(
+        &gains,
+        &q,
+        &v,
+        target,
+        &vec![0.0; n],
+        &mut commands,
+        &mut saturated,
+    );
+    world.set_servo_commands(&commands);
+    world.step().unwrap();
+    world.joint_velocities(&mut v_next);
+    let dt = world.time_step_s();
+    let tau = (0..n)
+        .map(|j| applied_torque(&commands[j], q[j], v_next[j], dt))
+        .collect();
+    (tau, saturated)
+}
+
+fn pendulum() -> RobotModel {
+    from_urdf_str(PENDULUM, "pendulum").expect("the pendulum parses")
+}
+
+fn at(z: f64) -> IsometryMatrix3<f64> {
+    IsometryMatrix3::from_parts(
+        Translation3::new(0.0, 0.0, z),
+        nalgebra::Rotation3::identity(),
+    )
+}
+
+#[test]
+fn a_dropped_robot_falls_freely_then_rests_on_the_floor() {
+    let model = pendulum();
+    let settings = SimSettings::default();
+    let z0 = 2.0;
+    let mut world = RobotWorld::new(&model, &settings, &[0.0], &at(z0)).unwrap();
+    let dt = settings.time_step_s;
+    let g = settings.gravity_m_s2;
+    // No torque: the whole system's root falls like a point under gravity until the box's
+    // bottom (z0 - 0.05) reaches the floor, at t = sqrt(2 (z0 - 0.05) / g) = 0.63 s.
+    for n in 1..=500 {
+        world.set_joint_torques(&[0.0]);
+        world.step().unwrap();
+        let t = n as f64 * dt;
+        let z = world.body_placement(0).translation.z;
+        // The engine takes `solver_iterations` substeps of semi-implicit Euler a step: after
+        // m substeps of h, z = z0 - g h^2 m (m + 1) / 2.
+        let substeps = settings.solver_iterations;
+        let h = dt / substeps as f64;
+        let m = (n * substeps) as f64;
+        let expected = z0 - g * h * h * m * (m + 1.0) / 2.0;
+        assert!(
+            (z - expected).abs() < 1e-6,
+            "t = {t} s: z = {z} m, free fall gives {expected} m"
+        );
+    }
+    for _ in 0..2500 {
+        world.set_joint_torques(&[0.0]);
+        world.step().unwrap();
+    }
+    let z = world.body_placement(0).translation.z;
+    assert!(
+        (z - 0.05).abs() < 2e-3,
+        "the box rests at z = {z} m, its half height is 0.05 m"
+    );
+}
+
+#[test]
+fn a_held_pendulum_needs_exactly_its_gravity_torque() {
+    let model = pendulum();
+    let settings = SimSettings::default();
+    let mut world = RobotWorld::new(&model, &settings, &[0.0], &at(0.05)).unwrap();
+    let kp = servo_gains(&model, &settings)[0].kp_nm_per_rad;
+    for target in [0.0, 0.6, -0.9] {
+        let mut tau = vec![0.0];
+        for _ in 0..3000 {
+            tau = servo_step(&mut world, &[target]).0;
+        }
+        let (mut q, mut v) = ([0.0], [0.0]);
+        world.joint_positions(&mut q);
+        world.joint_velocities(&mut v);
+        assert!(
+            v[0].abs() < 1e-7,
+            "the pendulum is at rest: v = {} rad/s",
+            v[0]
+        );
+        // The rod's pitch in the world (the base may settle a little on the floor): about +y, a
+        // rod along +x pitched down by p weighs m g l cos p, and the motor holds it with the
+        // opposite torque.
+        let rod = world.body_placement(1).rotation;
+        let x = rod * nalgebra::Vector3::x();
+        let closed_form = -0.5 * 9.81 * 0.2 * x.z.hypot(x.x).min(1.0) * (x.x / x.z.hypot(x.x));
+        assert!(
+            (tau[0] - closed_form).abs() < 1e-6 * closed_form.abs(),
+            "target {target} rad: at rest the motor applies {} N m at q = {} rad, closed form {} N m",
+            tau[0],
+            q[0],
+            closed_form
+        );
+        // The servo's steady error is the gravity torque over its stiffness.
+        assert!(((target - q[0]) * kp - tau[0]).abs() < 1e-6 * closed_form.abs().max(1e-3));
+    }
+}
+
+fn prone_nao_pose(parameters_deg: [f64; 3]) -> (CrawlModel, Vec<f64>, IsometryMatrix3<f64>) {
+    let (model, _) = CrawlModel::nao().unwrap();
+    let mut ws = model.workspace();
+    let mut q = vec![0.0; model.robot.nq()];
+    let (_, base) = closed_chain_configuration(
+        &model,
+        &mut ws,
+        parameters_deg.map(f64::to_radians),
+        0.0,
+        &mut q,
+    )
+    .unwrap();
+    (model, q, base)
+}
+
+#[test]
+fn the_prone_nao_holding_a_closed_chain_pose_rests_on_the_floor_with_its_weight() {
+    let (crawl, q0, base) = prone_nao_pose([20.0, -7.5, -60.0]);
+    let model = &crawl.robot;
+    let settings = SimSettings::default();
+    let mut world = RobotWorld::new(model, &settings, &q0, &base).unwrap();
+    let mut normal = vec![0.0; model.bodies().len()];
+    let mut total = 0.0;
+    let steps = 2000;
+    let mut sat = vec![];
+    for k in 0..steps {
+        sat = servo_step(&mut world, &q0).1;
+        if k >= steps - 500 {
+            world.floor_normal_forces(&mut normal);
+            total += normal.iter().sum::<f64>();
+        }
+    }
+    let weight = model.total_mass() * settings.gravity_m_s2;
+    let mean = total / 500.0;
+    assert!(
+        (mean - weight).abs() < 0.01 * weight,
+        "the floor carries {mean} N on average over the last 0.5 s; the robot weighs {weight} N"
+    );
+    let drift = (world.body_placement(0).translation.vector - base.translation.vector).norm();
+    assert!(
+        drift < 0.01,
+        "the settled robot moved {drift} m from the pose it was put in"
+    );
+    assert!(
+        sat.iter().all(|s| !s),
+        "no motor at its limit while holding a stroke pose"
+    );
+}
+
+#[test]
+fn the_same_inputs_give_the_same_bits() {
+    let (crawl, q0, base) = prone_nao_pose([10.0, -5.0, -50.0]);
+    let model = &crawl.robot;
+    let settings = SimSettings::default();
+    let run = || {
+        let mut world = RobotWorld::new(model, &settings, &q0, &base).unwrap();
+        let mut target = q0.clone();
+        for k in 0..600 {
+            target[14] = q0[14] + 0.3 * (k as f64 * 0.01).sin();
+            servo_step(&mut world, &target);
+        }
+        let mut q = vec![0.0; model.nq()];
+        world.joint_positions(&mut q);
+        let p = world.body_placement(0);
+        (q, p.translation.vector, *p.rotation.matrix())
+    };
+    let (a, b) = (run(), run());
+    assert!(
+        a.0.iter()
+            .zip(&b.0)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
+    assert_eq!(a.1, b.1);
+    assert_eq!(a.2, b.2);
+}
