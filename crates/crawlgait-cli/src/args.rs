@@ -48,9 +48,6 @@ pub struct PhysicsArgs {
     /// Engine time step in seconds (default 0.001).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub time_step: Option<f64>,
-    /// Cycles to simulate (default 20).
-    #[arg(long, value_name = "N")]
-    pub cycles: Option<usize>,
 }
 
 /// `crawlgait simulate`.
@@ -63,6 +60,9 @@ pub struct SimulateCommand {
     /// `crawlgait gait --format json`).
     #[arg(long, value_name = "FILE")]
     pub motion: PathBuf,
+    /// Cycles to play (default 20).
+    #[arg(long, value_name = "N")]
+    pub cycles: Option<usize>,
     /// Physics settings.
     #[command(flatten)]
     pub physics: PhysicsArgs,
@@ -291,6 +291,16 @@ pub struct RunCommand {
     /// Output folder (default: a new `crawlgait-out-N` folder in the working directory).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Skip the physics check (by default the cycle is played in the engine and `sim.json`
+    /// written).
+    #[arg(long)]
+    pub no_simulate: bool,
+    /// Cycles the physics check plays (default 20).
+    #[arg(long, value_name = "N")]
+    pub sim_cycles: Option<usize>,
+    /// The physics check's settings.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
 }
 
 /// Which robot to load.

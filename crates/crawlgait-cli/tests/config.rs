@@ -129,11 +129,27 @@ fn key<'a>(table: &'a toml::Table, section: &str, field: &str) -> &'a toml::Valu
 fn a_run_repeated_from_its_settings_file_gives_the_same_bits() {
     let scratch = Scratch::new("repeat");
     let (first, second) = (scratch.path("first"), scratch.path("second"));
-    let mut args = vec!["run", "--out", s(&first), "--seed", "3", "--rate", "40"];
+    let mut args = vec![
+        "run",
+        "--no-simulate",
+        "--out",
+        s(&first),
+        "--seed",
+        "3",
+        "--rate",
+        "40",
+    ];
     args.extend_from_slice(&QUICK);
     succeed(&args);
     let settings_path = first.join("settings.toml");
-    succeed(&["run", "--config", s(&settings_path), "--out", s(&second)]);
+    succeed(&[
+        "run",
+        "--no-simulate",
+        "--config",
+        s(&settings_path),
+        "--out",
+        s(&second),
+    ]);
     let (a, b) = (files(&first), files(&second));
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
@@ -185,6 +201,7 @@ fn flags_override_the_file_and_the_file_overrides_the_defaults() {
     let out = scratch.path("out");
     succeed(&[
         "run",
+        "--no-simulate",
         "--config",
         s(&config),
         "--out",
@@ -253,7 +270,14 @@ fn robot_files_are_recorded_by_absolute_path_and_repeat_from_elsewhere() {
     );
     let (first, second) = (scratch.path("first"), scratch.path("second"));
     let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mut args = vec!["run", "--config", s(&config), "--out", s(&first)];
+    let mut args = vec![
+        "run",
+        "--no-simulate",
+        "--config",
+        s(&config),
+        "--out",
+        s(&first),
+    ];
     args.extend_from_slice(&QUICK);
     let output = Command::new(BIN)
         .args(&args)
@@ -272,6 +296,7 @@ fn robot_files_are_recorded_by_absolute_path_and_repeat_from_elsewhere() {
     // Repeated from another working directory (the test's own), the files are found.
     succeed(&[
         "run",
+        "--no-simulate",
         "--config",
         s(&first.join("settings.toml")),
         "--out",
@@ -287,7 +312,14 @@ fn robot_files_are_recorded_by_absolute_path_and_repeat_from_elsewhere() {
 fn the_example_file_runs() {
     let scratch = Scratch::new("example");
     let out = scratch.path("out");
-    let mut args = vec!["run", "--config", EXAMPLE, "--out", s(&out)];
+    let mut args = vec![
+        "run",
+        "--no-simulate",
+        "--config",
+        EXAMPLE,
+        "--out",
+        s(&out),
+    ];
     args.extend_from_slice(&QUICK);
     succeed(&args);
     let used = settings(&out);
@@ -303,7 +335,14 @@ fn bad_config_files_exit_2_naming_the_file_the_key_and_the_value() {
     let out = scratch.path("never");
     let missing = scratch.path("missing.toml");
     fail(
-        &["run", "--config", s(&missing), "--out", s(&out)],
+        &[
+            "run",
+            "--no-simulate",
+            "--config",
+            s(&missing),
+            "--out",
+            s(&out),
+        ],
         &["missing.toml"],
     );
     for (name, text, needles) in [
@@ -380,16 +419,42 @@ fn bad_config_files_exit_2_naming_the_file_the_key_and_the_value() {
         ),
     ] {
         let path = scratch.file(name, text);
-        fail(&["run", "--config", s(&path), "--out", s(&out)], needles);
+        fail(
+            &[
+                "run",
+                "--no-simulate",
+                "--config",
+                s(&path),
+                "--out",
+                s(&out),
+            ],
+            needles,
+        );
     }
     // A bad flag is named by its flag, over a good file.
     let good = scratch.file("good.toml", "[cycle]\nrate_hz = 50.0\n");
     fail(
-        &["run", "--config", s(&good), "--out", s(&out), "--rate", "0"],
+        &[
+            "run",
+            "--no-simulate",
+            "--config",
+            s(&good),
+            "--out",
+            s(&out),
+            "--rate",
+            "0",
+        ],
         &["--rate", "rate_hz"],
     );
     fail(
-        &["run", "--out", s(&out), "--formats", "json,pdf"],
+        &[
+            "run",
+            "--no-simulate",
+            "--out",
+            s(&out),
+            "--formats",
+            "json,pdf",
+        ],
         &["--formats", "pdf"],
     );
     // Nothing is started, so nothing is written, when the settings are refused before the work.

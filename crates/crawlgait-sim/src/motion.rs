@@ -138,7 +138,17 @@ impl Motion {
         }
         let times_s: Vec<f64> = trajectory.times_s.iter().map(|t| t - t0).collect();
         let meta = &trajectory.metadata;
-        let forward_distance_m = meta.get("forward_distance_m").and_then(Value::as_f64);
+        // The metadata's distance is per planned cycle; a file of several cycles plays them all
+        // as one.
+        let planned_cycles = meta
+            .get("cycles")
+            .and_then(Value::as_u64)
+            .unwrap_or(1)
+            .max(1);
+        let forward_distance_m = meta
+            .get("forward_distance_m")
+            .and_then(Value::as_f64)
+            .map(|d| d * planned_cycles as f64);
         let plan = meta
             .get("planned")
             .map(|p| read_plan(p, model, source, times_s.len(), t0))

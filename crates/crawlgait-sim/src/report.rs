@@ -164,9 +164,12 @@ pub struct SimSummary {
     pub max_limit_overshoot_fraction: f64,
     /// The root's displacement (m) during the settle, a sign of a start that does not rest.
     pub settle_drift_m: f64,
-    /// Simulated seconds per wall-clock second (settle included).
+    /// Simulated seconds per wall-clock second (settle included). Not written to `sim.json`,
+    /// so that the same inputs give the same file.
+    #[serde(skip)]
     pub real_time_factor: f64,
-    /// Wall-clock time (s) of the run.
+    /// Wall-clock time (s) of the run (not written either).
+    #[serde(skip)]
     pub wall_time_s: f64,
     /// Engine steps taken (settle included).
     pub steps: usize,

@@ -5,7 +5,7 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use crawlgait_core::gait::cost::{CostModel, CostSettings, GaitProblem};
 use crawlgait_core::gait::design::{
     NoObserver, OptimizerKind, OptimizerTuning, best_nominal_gait, compare_ga_and_cmaes,
@@ -180,7 +180,58 @@ pub fn run(args: &BenchCommand) -> Result<()> {
             start.elapsed(),
         );
     }
+    simulated_second(&model.robot, &q, &base, r)?;
     optimizers_on_the_gait_problem(&model, &table)?;
+    Ok(())
+}
+
+/// One simulated second of the full Nao holding a stroke pose (1,000 engine steps with every
+/// servo working), and the real-time factor it gives (target 10x on one core).
+fn simulated_second(
+    robot: &crawlgait_core::model::RobotModel,
+    q0: &[f64],
+    base: &nalgebra::IsometryMatrix3<f64>,
+    repeats: usize,
+) -> Result<()> {
+    use crawlgait_sim::servo::{ServoCommand, servo_commands, servo_gains};
+    let settings = crawlgait_sim::SimSettings::default();
+    let gains = servo_gains(robot, &settings);
+    let n = robot.nq();
+    let steps = (1.0 / settings.time_step_s).round() as usize;
+    let mut failure = None;
+    let per = per_call(repeats.min(3), 1, || {
+        let mut world = match crawlgait_sim::RobotWorld::new(robot, &settings, q0, base) {
+            Ok(w) => w,
+            Err(e) => {
+                failure = Some(e);
+                return;
+            }
+        };
+        let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
+        let mut commands = vec![ServoCommand::Off; n];
+        let mut saturated = vec![false; n];
+        let zero = vec![0.0; n];
+        for _ in 0..steps {
+            world.joint_positions(&mut q);
+            world.joint_velocities(&mut v);
+            servo_commands(&gains, &q, &v, q0, &zero, &mut commands, &mut saturated);
+            world.set_servo_commands(&commands);
+            if let Err(e) = world.step() {
+                failure = Some(e);
+                return;
+            }
+        }
+        black_box(world.body_placement(0));
+    });
+    if let Some(e) = failure {
+        return Err(anyhow::Error::from(e)).context("the simulated second");
+    }
+    show("one simulated second of the Nao (rapier, 1 ms steps)", per);
+    println!(
+        "{:<58} {:>12.1} x",
+        "  real-time factor, one core (target 10)",
+        1.0 / per.as_secs_f64()
+    );
     Ok(())
 }
 

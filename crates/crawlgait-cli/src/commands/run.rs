@@ -144,9 +144,49 @@ pub fn run(args: &RunCommand) -> Result<()> {
     print!("{}", super::gait::summary(&checked));
     let written = super::gait::write_exports(&model.robot, &checked, &dir, &settings.formats()?)?;
     println!("  exports in {}: {}", dir.display(), written.join(", "));
+    if !args.no_simulate {
+        simulate_cycle(model, &checked.trajectory, args, &dir)?;
+    }
     println!(
         "  settings used: {} (repeat with --config)",
         settings_path.display()
     );
+    println!("  done in {:.1} s", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// The physics check: the cycle played in the engine at each friction, `sim.json` written, the
+/// measured numbers printed beside the predicted ones.
+fn simulate_cycle(
+    model: &crawlgait_core::kinematics::crawl_model::CrawlModel,
+    trajectory: &crawlgait_core::export::Trajectory,
+    args: &RunCommand,
+    dir: &std::path::Path,
+) -> Result<()> {
+    let (runs, cycles) = super::simulate::physics_settings(&args.physics, args.sim_cycles)?;
+    let motion = crawlgait_sim::Motion::from_trajectory(trajectory, &model.robot, "cycle.json")
+        .context("making the cycle playable in the engine")?;
+    let started = std::time::Instant::now();
+    let reports = super::simulate::simulate_all(&model.robot, &motion, &runs, cycles)?;
+    let file = crawlgait_sim::SimFile::new(reports);
+    let path = dir.join("sim.json");
+    super::write_file(&path, serde_json::to_string_pretty(&file)?.as_bytes())?;
+    println!(
+        "  physics check (rapier, {} cycles at {} frictions, {:.1} s): {} -> {}",
+        cycles,
+        file.runs.len(),
+        started.elapsed().as_secs_f64(),
+        if file.passed {
+            "every condition holds"
+        } else {
+            "FAILED"
+        },
+        path.display()
+    );
+    for r in &file.runs {
+        for line in super::simulate::summary_lines(r) {
+            println!("    {line}");
+        }
+    }
     Ok(())
 }

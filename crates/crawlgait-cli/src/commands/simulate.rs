@@ -15,7 +15,10 @@ pub const DEFAULT_FRICTIONS: [f64; 3] = [0.4, 0.7, 1.0];
 pub const DEFAULT_CYCLES: usize = 20;
 
 /// The settings of each run the flags ask for (one per friction), and the cycle count.
-pub fn physics_settings(args: &PhysicsArgs) -> Result<(Vec<SimSettings>, usize)> {
+pub fn physics_settings(
+    args: &PhysicsArgs,
+    cycles: Option<usize>,
+) -> Result<(Vec<SimSettings>, usize)> {
     let mut base = SimSettings::default();
     if let Some(s) = args.effort_scale {
         base.effort_scale = s;
@@ -37,7 +40,7 @@ pub fn physics_settings(args: &PhysicsArgs) -> Result<(Vec<SimSettings>, usize)>
     if frictions.is_empty() || frictions.len() > 16 {
         bail!("--friction: give 1 to 16 values, not {}", frictions.len());
     }
-    let cycles = args.cycles.unwrap_or(DEFAULT_CYCLES);
+    let cycles = cycles.unwrap_or(DEFAULT_CYCLES);
     if !(1..=10_000).contains(&cycles) {
         bail!("--cycles {cycles}: must be 1 to 10,000");
     }
@@ -118,7 +121,7 @@ pub fn summary_lines(r: &SimReport) -> Vec<String> {
 
 /// Runs `crawlgait simulate`.
 pub fn run(args: &SimulateCommand) -> Result<()> {
-    let (runs, cycles) = physics_settings(&args.physics)?;
+    let (runs, cycles) = physics_settings(&args.physics, args.cycles)?;
     let robot = load_robot(&args.robot.robot)?;
     let motion = Motion::read(&args.motion, &robot)
         .with_context(|| format!("reading motion file {:?}", args.motion))?;

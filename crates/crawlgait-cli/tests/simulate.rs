@@ -1,0 +1,284 @@
+//! `crawlgait simulate` end to end: a motion played and measured, and every bad motion file
+//! refused with exit code 2 and a message naming the file, the field and the value.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::{Value, json};
+
+const BIN: &str = env!("CARGO_BIN_EXE_crawlgait");
+
+fn run(args: &[&str]) -> Output {
+    match Command::new(BIN).args(args).output() {
+        Ok(output) => output,
+        Err(e) => panic!("could not run {BIN}: {e}"),
+    }
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("crawlgait-sim-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    dir
+}
+
+/// The embedded Nao's joints, all at zero but the elbow rolls (whose range excludes zero).
+fn names_and_pose() -> (Vec<&'static str>, Vec<f64>) {
+    let names = vec![
+        "HeadYaw",
+        "HeadPitch",
+        "LHipYawPitch",
+        "LHipRoll",
+        "LHipPitch",
+        "LKneePitch",
+        "LAnklePitch",
+        "LAnkleRoll",
+        "RHipYawPitch",
+        "RHipRoll",
+        "RHipPitch",
+        "RKneePitch",
+        "RAnklePitch",
+        "RAnkleRoll",
+        "LShoulderPitch",
+        "LShoulderRoll",
+        "LElbowYaw",
+        "LElbowRoll",
+        "LWristYaw",
+        "LHand",
+        "RShoulderPitch",
+        "RShoulderRoll",
+        "RElbowYaw",
+        "RElbowRoll",
+        "RWristYaw",
+        "RHand",
+    ];
+    let pose = names
+        .iter()
+        .map(|n| match *n {
+            "LElbowRoll" => -0.5,
+            "RElbowRoll" => 0.5,
+            _ => 0.0,
+        })
+        .collect();
+    (names, pose)
+}
+
+fn motion(names: &[&str], rows: &[Vec<Value>], times: &[f64]) -> Value {
+    json!({
+        "format": "crawlgait-trajectory", "version": 1,
+        "units": {"times": "s", "angles": "rad"},
+        "names": names,
+        "times": times,
+        "angles": rows,
+        "phases": [{"name": "hold", "start_s": times[0], "end_s": times[times.len() - 1]}],
+    })
+}
+
+fn write(dir: &Path, name: &str, value: &Value) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string(value).expect("JSON")).expect("written");
+    path
+}
+
+fn rows(pose: &[f64], n: usize) -> Vec<Vec<Value>> {
+    (0..n)
+        .map(|_| pose.iter().map(|&x| json!(x)).collect())
+        .collect()
+}
+
+fn fails_naming(args: &[&str], needles: &[&str]) {
+    let output = run(args);
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+    for needle in needles {
+        assert!(
+            err.contains(needle),
+            "{args:?}: the message lacks {needle:?}:\n{err}"
+        );
+    }
+}
+
+#[test]
+fn simulate_plays_a_motion_and_writes_what_it_measured() {
+    let dir = temp_dir("play");
+    let (names, pose) = names_and_pose();
+    let file = write(
+        &dir,
+        "hold.json",
+        &motion(&names, &rows(&pose, 3), &[0.0, 0.1, 0.2]),
+    );
+    let out = dir.join("sim.json");
+    let output = run(&[
+        "simulate",
+        "--motion",
+        file.to_str().unwrap(),
+        "--cycles",
+        "1",
+        "--friction",
+        "0.7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(text.contains("friction 0.70"), "{text}");
+    let sim: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(sim["format"], "crawlgait-simulation");
+    let r = &sim["runs"][0];
+    assert_eq!(r["cycles"], 1);
+    // Held still lying face down: no fall, no progress, the body low.
+    assert_eq!(r["summary"]["fell"], false);
+    let forward = r["summary"]["forward_per_cycle_m"].as_f64().unwrap();
+    assert!(forward.abs() < 0.01, "a held pose moved {forward} m");
+    assert!(r["summary"]["highest_point_m"].as_f64().unwrap() < 0.25);
+    assert!(r["criteria"].as_array().is_some_and(|c| !c.is_empty()));
+    assert_eq!(r["joints"].as_array().map(Vec::len), Some(names.len()));
+}
+
+#[test]
+fn a_bad_motion_file_is_refused_naming_file_field_and_value() {
+    let dir = temp_dir("bad");
+    let (names, pose) = names_and_pose();
+    let times = [0.0, 0.1, 0.2];
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+
+    let missing = write(
+        &dir,
+        "missing.json",
+        &motion(&names[1..], &rows(&pose[1..], 3), &times),
+    );
+    fails_naming(
+        &["simulate", "--motion", &s(&missing)],
+        &["missing.json", "names", "HeadYaw", "missing"],
+    );
+
+    let mut unknown_names = names.clone();
+    unknown_names[3] = "LHipTwist";
+    let unknown = write(
+        &dir,
+        "unknown.json",
+        &motion(&unknown_names, &rows(&pose, 3), &times),
+    );
+    fails_naming(
+        &["simulate", "--motion", &s(&unknown)],
+        &["unknown.json", "names[3]", "LHipTwist"],
+    );
+
+    let mut with_null = rows(&pose, 3);
+    with_null[1][4] = Value::Null;
+    let null = write(&dir, "null.json", &motion(&names, &with_null, &times));
+    fails_naming(
+        &["simulate", "--motion", &s(&null)],
+        &["null.json", "angles"],
+    );
+
+    let backwards = write(
+        &dir,
+        "backwards.json",
+        &motion(&names, &rows(&pose, 3), &[0.0, 0.2, 0.1]),
+    );
+    fails_naming(
+        &["simulate", "--motion", &s(&backwards)],
+        &["backwards.json", "times_s[2]", "0.1"],
+    );
+
+    let mut beyond = rows(&pose, 3);
+    beyond[2][17] = json!(0.0); // LElbowRoll's range is [-1.54462, -0.0349066] rad.
+    let limit = write(&dir, "limit.json", &motion(&names, &beyond, &times));
+    fails_naming(
+        &["simulate", "--motion", &s(&limit)],
+        &[
+            "limit.json",
+            "angles[2][17]",
+            "LElbowRoll",
+            "0 rad",
+            "limits",
+        ],
+    );
+
+    let nan_text = dir.join("nan.json");
+    std::fs::write(
+        &nan_text,
+        "{\"names\": [\"HeadYaw\"], \"times\": [0], \"angles\": [[NaN]]}",
+    )
+    .unwrap();
+    fails_naming(
+        &["simulate", "--motion", &s(&nan_text)],
+        &["nan.json", "not valid JSON"],
+    );
+
+    let good = write(&dir, "good.json", &motion(&names, &rows(&pose, 3), &times));
+    fails_naming(
+        &["simulate", "--motion", &s(&good), "--friction", "-1"],
+        &["friction", "-1"],
+    );
+    fails_naming(
+        &["simulate", "--motion", &s(&good), "--friction", "x"],
+        &["--friction", "\"x\""],
+    );
+    fails_naming(
+        &["simulate", "--motion", &s(&good), "--cycles", "0"],
+        &["--cycles"],
+    );
+    fails_naming(
+        &["simulate", "--motion", &s(&dir.join("none.json"))],
+        &["none.json"],
+    );
+}
+
+#[test]
+fn run_plays_its_cycle_in_the_engine_and_writes_sim_json() {
+    let dir = temp_dir("run");
+    let out = dir.join("out");
+    let output = run(&[
+        "run",
+        "--out",
+        out.to_str().unwrap(),
+        "--sim-cycles",
+        "1",
+        "--friction",
+        "0.7",
+        "--max-evaluations",
+        "2000",
+    ]);
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        text.contains("physics check (rapier, 1 cycles at 1 frictions"),
+        "{text}"
+    );
+    let sim: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sim.json")).unwrap()).unwrap();
+    let r = &sim["runs"][0];
+    // The plan travelled with cycle.json: a predicted distance and the plan's root path.
+    assert!(
+        r["summary"]["predicted_forward_per_cycle_m"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    assert!(
+        r["planned_root_path"]["x_m"]
+            .as_array()
+            .is_some_and(|x| !x.is_empty())
+    );
+    let stroke = r["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == "stroke")
+        .unwrap();
+    assert!(
+        !stroke["slip"].as_array().unwrap().is_empty(),
+        "the stroke's supports are measured"
+    );
+}
