@@ -38,10 +38,6 @@ pub enum Command {
 /// their defaults and sources).
 #[derive(Debug, Args, Clone, Default)]
 pub struct PhysicsArgs {
-    /// Friction coefficient of the floor and the robot: one value or a comma-separated list,
-    /// each simulated (in parallel) and reported (default 0.4,0.7,1.0).
-    #[arg(long = "friction", value_name = "MU[,MU...]")]
-    pub friction: Option<String>,
     /// Motor torque limits are this multiple of the URDF effort (default 1).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub effort_scale: Option<f64>,
@@ -63,6 +59,10 @@ pub struct SimulateCommand {
     /// Cycles to play (default 20).
     #[arg(long, value_name = "N")]
     pub cycles: Option<usize>,
+    /// Friction coefficient of the floor and the robot: one value or a comma-separated list,
+    /// each simulated (in parallel) and reported (default 0.4,0.7,1.0).
+    #[arg(long, value_name = "MU[,MU...]")]
+    pub friction: Option<String>,
     /// Physics settings.
     #[command(flatten)]
     pub physics: PhysicsArgs,
@@ -298,6 +298,9 @@ pub struct RunCommand {
     /// Cycles the physics check plays (default 20).
     #[arg(long, value_name = "N")]
     pub sim_cycles: Option<usize>,
+    /// The physics check's frictions, one or a comma-separated list (default 0.4,0.7,1.0).
+    #[arg(long, value_name = "MU[,MU...]")]
+    pub sim_friction: Option<String>,
     /// The physics check's settings.
     #[command(flatten)]
     pub physics: PhysicsArgs,

@@ -241,7 +241,7 @@ fn run_plays_its_cycle_in_the_engine_and_writes_sim_json() {
         out.to_str().unwrap(),
         "--sim-cycles",
         "1",
-        "--friction",
+        "--sim-friction",
         "0.7",
         "--max-evaluations",
         "2000",

@@ -163,7 +163,11 @@ fn simulate_cycle(
     args: &RunCommand,
     dir: &std::path::Path,
 ) -> Result<()> {
-    let (runs, cycles) = super::simulate::physics_settings(&args.physics, args.sim_cycles)?;
+    let (runs, cycles) = super::simulate::physics_settings(
+        &args.physics,
+        args.sim_friction.as_deref(),
+        args.sim_cycles,
+    )?;
     let motion = crawlgait_sim::Motion::from_trajectory(trajectory, &model.robot, "cycle.json")
         .context("making the cycle playable in the engine")?;
     let started = std::time::Instant::now();

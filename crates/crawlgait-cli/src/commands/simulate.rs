@@ -17,6 +17,7 @@ pub const DEFAULT_CYCLES: usize = 20;
 /// The settings of each run the flags ask for (one per friction), and the cycle count.
 pub fn physics_settings(
     args: &PhysicsArgs,
+    frictions: Option<&str>,
     cycles: Option<usize>,
 ) -> Result<(Vec<SimSettings>, usize)> {
     let mut base = SimSettings::default();
@@ -26,7 +27,7 @@ pub fn physics_settings(
     if let Some(dt) = args.time_step {
         base.time_step_s = dt;
     }
-    let frictions = match &args.friction {
+    let frictions = match frictions {
         None => DEFAULT_FRICTIONS.to_vec(),
         Some(text) => text
             .split(',')
@@ -121,7 +122,7 @@ pub fn summary_lines(r: &SimReport) -> Vec<String> {
 
 /// Runs `crawlgait simulate`.
 pub fn run(args: &SimulateCommand) -> Result<()> {
-    let (runs, cycles) = physics_settings(&args.physics, args.cycles)?;
+    let (runs, cycles) = physics_settings(&args.physics, args.friction.as_deref(), args.cycles)?;
     let robot = load_robot(&args.robot.robot)?;
     let motion = Motion::read(&args.motion, &robot)
         .with_context(|| format!("reading motion file {:?}", args.motion))?;
