@@ -8,6 +8,7 @@ pub mod closed_chain;
 pub mod crawl_model;
 pub mod crawl_pose;
 pub mod forward;
+pub mod inverse_dynamics;
 pub mod jacobian;
 pub mod open_chain;
 pub mod profile;
