@@ -28,13 +28,16 @@ use crate::statics::gravity::generalized_gravity_fixed;
 use nalgebra::Vector3;
 
 /// Fills the gravity, balance and torque maps of `scratch` for `contacts` (after forward
-/// kinematics and centre of mass on `workspace`).
+/// kinematics and centre of mass on `workspace`). `load` (6 + nq entries, checked by the
+/// caller), when given, is added to the generalized gravity: the inertial force `M a + h` of a
+/// moving robot, which the contacts and motors then carry with gravity.
 pub(crate) fn assemble(
     model: &RobotModel,
     workspace: &Workspace,
     contacts: &[Contact],
     gravity: &Vector3<f64>,
     weights: &[f64],
+    load: Option<&[f64]>,
     scratch: &mut StaticsScratch,
 ) {
     let nq = model.nq();
@@ -52,6 +55,11 @@ pub(crate) fn assemble(
         gravity,
         &mut scratch.gravity.as_mut_slice()[BASE_DOF..],
     );
+    if let Some(load) = load {
+        for (g, l) in scratch.gravity.iter_mut().zip(load) {
+            *g += l;
+        }
+    }
 
     for (c, contact) in contacts.iter().enumerate() {
         point_jacobian_into(

@@ -62,7 +62,9 @@ pub mod solve;
 pub use scratch::StaticsScratch;
 pub use settings::{StaticsMethod, StaticsSettings, default_joint_weights};
 pub use sliding::WarmStart;
-pub use solve::{solve_quasi_static, solve_quasi_static_into, solve_quasi_static_warm};
+pub use solve::{
+    solve_loaded_into, solve_quasi_static, solve_quasi_static_into, solve_quasi_static_warm,
+};
 
 use nalgebra::{Point3, Unit, Vector3};
 

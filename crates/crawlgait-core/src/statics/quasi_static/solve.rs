@@ -42,7 +42,45 @@ pub fn solve_quasi_static_into(
     scratch: &mut StaticsScratch,
     out: &mut StaticsSolution,
 ) -> Result<()> {
-    solve_with(model, workspace, contacts, settings, scratch, out, None)
+    solve_with(
+        model, workspace, contacts, settings, None, scratch, out, None,
+    )
+}
+
+/// As [`solve_quasi_static_into`], with the extra generalized force `load` (6 + nq entries, the
+/// floating-base convention of [`crate::kinematics::jacobian`]) added to gravity's: the contact
+/// forces and motor torques then balance `g(q) + load`, e.g. `load = M a + h` from
+/// [`crate::kinematics::inverse_dynamics`] for a moving robot (`tau = g + load - J^T f`, the base's
+/// six rows exact). Errors also for a `load` of another length or with a non-finite entry.
+pub fn solve_loaded_into(
+    model: &RobotModel,
+    workspace: &Workspace,
+    contacts: &[Contact],
+    settings: &StaticsSettings,
+    load: &[f64],
+    scratch: &mut StaticsScratch,
+    out: &mut StaticsSolution,
+) -> Result<()> {
+    if load.len() != BASE_DOF + model.nq() {
+        return Err(Error::Dimension {
+            what: "generalized load of the statics (6 + nq)".into(),
+            expected: BASE_DOF + model.nq(),
+            actual: load.len(),
+        });
+    }
+    for (k, value) in load.iter().enumerate() {
+        crate::error::ensure_finite(&format!("generalized load entry {k}"), *value)?;
+    }
+    solve_with(
+        model,
+        workspace,
+        contacts,
+        settings,
+        Some(load),
+        scratch,
+        out,
+        None,
+    )
 }
 
 /// As [`solve_quasi_static_into`], starting the working-set method from `warm` (the working set
@@ -67,17 +105,20 @@ pub fn solve_quasi_static_warm(
         workspace,
         contacts,
         settings,
+        None,
         scratch,
         out,
         Some(warm),
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn solve_with(
     model: &RobotModel,
     workspace: &Workspace,
     contacts: &[Contact],
     settings: &StaticsSettings,
+    load: Option<&[f64]>,
     scratch: &mut StaticsScratch,
     out: &mut StaticsSolution,
     mut warm: Option<&mut WarmStart>,
@@ -107,6 +148,7 @@ fn solve_with(
         contacts,
         &settings.gravity,
         &settings.joint_weights,
+        load,
         scratch,
     );
     let weight = workspace.subtree_masses[0] * settings.gravity.norm();
