@@ -83,11 +83,52 @@ pub fn summary(c: &CheckedCycle) -> String {
     }
     if let Some(p) = &r.max_torque_ratio {
         s += &format!(
-            "  peak torque {:.0}% of the effort limit ({} at t = {:.2} s, {})\n",
+            "  peak torque {:.0}% of the effort limit ({} at t = {:.2} s, {}; {}, carried by {})\n",
             p.ratio * 100.0,
             p.joint,
             p.time_s,
-            p.segment
+            p.segment,
+            if p.inertia_included {
+                "quasi-static + inertial"
+            } else {
+                "quasi-static"
+            },
+            p.model.describe()
+        );
+    }
+    if let (true, Some(q)) = (r.inertia_included, &r.max_quasi_static_torque_ratio) {
+        s += &format!(
+            "  without inertia {:.0}% ({} at t = {:.2} s, {}, carried by {})\n",
+            q.ratio * 100.0,
+            q.joint,
+            q.time_s,
+            q.segment,
+            q.model.describe()
+        );
+    }
+    // The largest ratio of each segment, in cycle order.
+    let mut by_segment: Vec<&crawlgait_core::gait::checks::SegmentTorquePeak> = Vec::new();
+    for p in &r.segment_torque_peaks {
+        match by_segment.iter_mut().find(|b| b.segment == p.segment) {
+            Some(b) if p.ratio > b.ratio => *b = p,
+            Some(_) => {}
+            None => by_segment.push(p),
+        }
+    }
+    if !by_segment.is_empty() {
+        let parts: Vec<String> = by_segment
+            .iter()
+            .map(|p| format!("{} {:.0}% ({})", p.segment, p.ratio * 100.0, p.joint))
+            .collect();
+        s += &format!("  peak torque by segment: {}\n", parts.join(", "));
+    }
+    let m = &r.torque_models;
+    if m.planned_contacts < r.frames_checked {
+        s += &format!(
+            "  torque figures: {} frames on their planned contacts, {} on every body point on \
+             the floor, {} by unbounded least squares (cannot be carried), {} unbalanced \
+             (checks.json: frame_torques, segment_torque_peaks)\n",
+            m.planned_contacts, m.floor_points, m.unbounded_least_squares, m.unbalanced
         );
     }
     if let Some(p) = &r.max_velocity_ratio {

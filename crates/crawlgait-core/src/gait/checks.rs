@@ -5,10 +5,14 @@
 //! * joint positions within the URDF limits (`position_tolerance_rad` of slack);
 //! * joint velocities, by finite differences (central inside, one-sided at the ends), within
 //!   `velocity_limit_fraction` times the URDF velocity limits;
-//! * motor torques of the quasi-static model ([`crate::statics::quasi_static`]) resting on the
-//!   frame's contacts, within `effort_scale` times the URDF effort limits (mimic followers folded
-//!   onto their leader's motor); a force distribution that does not exist (`Infeasible`, or the
-//!   solver not converging) is a violation of its own;
+//! * motor torques within `effort_scale` times the URDF effort limits (mimic followers folded
+//!   onto their leader's motor): gravity plus the inertia of the motion (inverse dynamics of the
+//!   finite-difference velocities and accelerations, `inertia`), carried by the frame's contacts
+//!   through the quasi-static solver ([`crate::statics::quasi_static`]: friction cones, the
+//!   base's six equations exact). Planned contacts that cannot carry the frame are a violation
+//!   of their own (`StaticsInfeasible`, naming the failing cone or equation and by how much), and
+//!   the frame's torque figure then comes from every body point on the floor ([`torque`]): every
+//!   frame has one, with the model it comes from;
 //! * static stability: the signed distance from the centre of mass, projected on the floor, to
 //!   the boundary of the support polygon (the convex hull of the contact points' x-y), positive
 //!   inside, at least `minimum_stability_margin_m`;
@@ -20,17 +24,24 @@
 //! microseconds to about half a millisecond a frame) runs in parallel; the result does not depend
 //! on the number of threads.
 
+pub mod floor_supports;
 pub mod frame_check;
+pub mod rates;
 pub mod support_polygon;
+pub mod torque;
+mod torque_report;
 pub mod velocity;
 
 pub use support_polygon::{FloorPoint, convex_hull, distance_to_segment, signed_distance_to_hull};
+pub use torque::{FrameTorque, TorqueModel};
+pub use torque_report::{SegmentTorquePeak, TorqueModelCounts, TorquePeak};
 pub use velocity::joint_velocity;
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use self::frame_check::{FrameScratch, check_frame};
+use self::torque::TorqueSettings;
 use crate::gait::frames::MotionFrame;
 use crate::model::RobotModel;
 use crate::statics::quasi_static::StaticsSettings;
@@ -54,6 +65,12 @@ pub struct CheckSettings {
     pub contact_height_tolerance_m: f64,
     /// The quasi-static model's settings; `None` for [`StaticsSettings::new`] on the robot.
     pub statics: Option<StaticsSettings>,
+    /// Whether the torques include the inertia of the motion (inverse dynamics). Default true;
+    /// false gives the quasi-static torques alone.
+    pub inertia: bool,
+    /// How high above the floor (m) a collision shape's point may be and still count as a
+    /// support of the fallback torque model. Default 0.005.
+    pub support_height_m: f64,
 }
 
 impl Default for CheckSettings {
@@ -66,6 +83,8 @@ impl Default for CheckSettings {
             floor_tolerance_m: 1e-6,
             contact_height_tolerance_m: 1e-4,
             statics: None,
+            inertia: true,
+            support_height_m: 0.005,
         }
     }
 }
@@ -77,6 +96,7 @@ impl CheckSettings {
         for (name, value) in [
             ("position_tolerance_rad", self.position_tolerance_rad),
             ("floor_tolerance_m", self.floor_tolerance_m),
+            ("support_height_m", self.support_height_m),
             (
                 "contact_height_tolerance_m",
                 self.contact_height_tolerance_m,
@@ -202,15 +222,29 @@ pub struct MotionReport {
     pub lowest_point_m: f64,
     /// Where it occurs.
     pub lowest_point_at: FrameInstant,
-    /// Largest `|tau| / (effort_scale * effort)` over the frames whose statics was solved and
-    /// the motors with a positive effort limit; `None` when no frame has contacts.
-    pub max_torque_ratio: Option<PeakRatio>,
+    /// Largest `|tau| / (effort_scale * effort)` over every frame and the motors with a positive
+    /// effort limit, with inertia when `inertia` is set, and the model it comes from; `None` only
+    /// for a robot without effort limits.
+    pub max_torque_ratio: Option<TorquePeak>,
+    /// The same of the quasi-static torques (no inertia), over the frames whose supports carry
+    /// the robot at rest.
+    pub max_quasi_static_torque_ratio: Option<TorquePeak>,
+    /// Whether the torques include inertia.
+    pub inertia_included: bool,
+    /// The joints, in the order of every torque vector below (every model joint).
+    pub torque_joints: Vec<String>,
+    /// How many frames' torque figures come from each model.
+    pub torque_models: TorqueModelCounts,
+    /// Per segment (in order of appearance) and motor, the largest torque ratio and where.
+    pub segment_torque_peaks: Vec<SegmentTorquePeak>,
+    /// Every frame's torques, the model and supports they come from.
+    pub frame_torques: Vec<FrameTorque>,
     /// Largest `|v| / (velocity_limit_fraction * velocity limit)`; `None` for one frame or no
     /// joint with a velocity limit.
     pub max_velocity_ratio: Option<PeakRatio>,
     /// Number of frames checked (all of them).
     pub frames_checked: usize,
-    /// Number of frames with contacts (statics and stability checked).
+    /// Number of frames with planned contacts (stability checked).
     pub frames_with_contacts: usize,
 }
 
@@ -303,12 +337,17 @@ pub fn check_motion(
             &defaults
         }
     };
-    let outcomes: Vec<_> = frames
-        .par_iter()
-        .enumerate()
+    let torque_settings = TorqueSettings {
+        statics,
+        effort_scale: settings.effort_scale,
+        inertia: settings.inertia,
+        support_height_m: settings.support_height_m,
+    };
+    let outcomes: Vec<_> = (0..frames.len())
+        .into_par_iter()
         .map_init(
             || FrameScratch::new(robot),
-            |scratch, (i, frame)| check_frame(robot, i, frame, settings, statics, scratch),
+            |scratch, i| check_frame(robot, frames, i, settings, &torque_settings, scratch),
         )
         .collect::<Result<_>>()?;
 
@@ -316,7 +355,7 @@ pub fn check_motion(
     let mut margin: Option<(f64, usize)> = None;
     let mut highest = (f64::NEG_INFINITY, 0);
     let mut lowest = (f64::INFINITY, 0);
-    let mut torque: Option<(f64, usize, usize)> = None;
+    let mut frame_torques = Vec::with_capacity(frames.len());
     let mut frames_with_contacts = 0;
     for (i, outcome) in outcomes.into_iter().enumerate() {
         violations.extend(outcome.violations);
@@ -332,12 +371,14 @@ pub fn check_motion(
         if outcome.lowest_point_m < lowest.0 {
             lowest = (outcome.lowest_point_m, i);
         }
-        if let Some((ratio, j)) = outcome.torque_peak
-            && torque.is_none_or(|(best, _, _)| ratio > best)
-        {
-            torque = Some((ratio, i, j));
-        }
+        frame_torques.push(outcome.torque);
     }
+    let torques = torque_report::summarize(
+        robot,
+        &frame_torques,
+        settings.effort_scale,
+        settings.inertia,
+    );
     let max_velocity_ratio = velocity::check_velocities(
         robot,
         frames,
@@ -354,13 +395,13 @@ pub fn check_motion(
         max_profile_height_at: instant(frames, highest.1),
         lowest_point_m: lowest.0,
         lowest_point_at: instant(frames, lowest.1),
-        max_torque_ratio: torque.map(|(ratio, i, j)| PeakRatio {
-            ratio,
-            joint: robot.joints()[j].name.clone(),
-            frame_index: i,
-            time_s: frames[i].time_s,
-            segment: frames[i].segment.clone(),
-        }),
+        max_torque_ratio: torques.peak,
+        max_quasi_static_torque_ratio: torques.quasi_static_peak,
+        inertia_included: settings.inertia,
+        torque_joints: robot.joints().iter().map(|j| j.name.clone()).collect(),
+        torque_models: torques.counts,
+        segment_torque_peaks: torques.segments,
+        frame_torques,
         max_velocity_ratio,
         frames_checked: frames.len(),
         frames_with_contacts,

@@ -1,9 +1,10 @@
-//! The checks of one frame on its own: joint positions, quasi-static torques, static stability,
-//! the floor and the contacts' heights.
+//! The checks of one frame: joint positions, torques (gravity and inertia, see [`super::torque`]),
+//! static stability, the floor and the contacts' heights.
 
 use nalgebra::{Point3, Unit, Vector3};
 
 use super::support_polygon::{FloorPoint, convex_hull, signed_distance_to_hull};
+use super::torque::{FrameTorque, TorqueScratch, TorqueSettings, frame_torque};
 use super::{CheckSettings, FrameViolation, ViolationKind};
 use crate::Result;
 use crate::gait::frames::MotionFrame;
@@ -11,16 +12,12 @@ use crate::kinematics::center_of_mass::center_of_mass;
 use crate::kinematics::crawl_pose::shape_half_height;
 use crate::kinematics::forward::{forward_kinematics, frame_placement};
 use crate::model::{RobotModel, Workspace};
-use crate::statics::quasi_static::{
-    Contact, StaticsScratch, StaticsSettings, StaticsSolution, StaticsStatus,
-    solve_quasi_static_into,
-};
+use crate::statics::quasi_static::Contact;
 
 /// Per-thread buffers for [`check_frame`].
 pub(super) struct FrameScratch {
     workspace: Workspace,
-    statics: StaticsScratch,
-    solution: StaticsSolution,
+    torque: TorqueScratch,
     contacts: Vec<Contact>,
     floor_points: Vec<FloorPoint>,
 }
@@ -29,8 +26,7 @@ impl FrameScratch {
     pub(super) fn new(robot: &RobotModel) -> Self {
         Self {
             workspace: Workspace::new(robot),
-            statics: StaticsScratch::new(robot, 0),
-            solution: StaticsSolution::empty(robot, 0),
+            torque: TorqueScratch::new(robot),
             contacts: Vec::new(),
             floor_points: Vec::new(),
         }
@@ -47,20 +43,20 @@ pub(super) struct FrameOutcome {
     /// Highest and lowest points of the collision shapes (m) and the link of the lowest.
     pub highest_point_m: f64,
     pub lowest_point_m: f64,
-    /// Largest `|tau| / (scale * effort)` over the motors and its joint, when the statics was
-    /// solved to optimality.
-    pub torque_peak: Option<(f64, usize)>,
+    /// The frame's torque figure and the model it comes from.
+    pub torque: FrameTorque,
 }
 
-/// Runs the per-frame checks on frame `index`.
+/// Runs the per-frame checks on frame `index` of `frames`.
 pub(super) fn check_frame(
     robot: &RobotModel,
+    frames: &[MotionFrame],
     index: usize,
-    frame: &MotionFrame,
     settings: &CheckSettings,
-    statics: &StaticsSettings,
+    torque_settings: &TorqueSettings,
     s: &mut FrameScratch,
 ) -> Result<FrameOutcome> {
+    let frame = &frames[index];
     let mut violations = Vec::new();
     let violation = |kind, joint_or_point: String, value, limit| FrameViolation {
         frame_index: index,
@@ -136,7 +132,7 @@ pub(super) fn check_frame(
         }
         s.floor_points.push([point.x, point.y]);
         s.contacts.push(Contact {
-            name: String::new(),
+            name: name.clone(),
             body: robot.frame(active.frame).body,
             point,
             normal: up,
@@ -144,7 +140,6 @@ pub(super) fn check_frame(
     }
 
     let mut stability_margin_m = None;
-    let mut torque_peak = None;
     if s.contacts.is_empty() {
         violations.push(violation(
             ViolationKind::Stability,
@@ -164,67 +159,39 @@ pub(super) fn check_frame(
                 settings.minimum_stability_margin_m,
             ));
         }
+    }
 
-        solve_quasi_static_into(
-            robot,
-            &s.workspace,
-            &s.contacts,
-            statics,
-            &mut s.statics,
-            &mut s.solution,
-        )?;
-        match s.solution.status {
-            StaticsStatus::Optimal => {
-                for (j, joint) in robot.joints().iter().enumerate() {
-                    let limit = settings.effort_scale * joint.limits.effort;
-                    if joint.mimic.is_some() || !(limit.is_finite() && limit > 0.0) {
-                        continue;
-                    }
-                    let tau = s.solution.joint_torques_nm[j];
-                    let ratio = tau.abs() / limit;
-                    if ratio > 1.0 {
-                        violations.push(violation(
-                            ViolationKind::Torque,
-                            joint.name.clone(),
-                            tau,
-                            limit.copysign(tau),
-                        ));
-                    }
-                    if torque_peak.is_none_or(|(r, _)| ratio > r) {
-                        torque_peak = Some((ratio, j));
-                    }
-                }
-            }
-            status => {
-                // The unbounded least-squares forces are kept for diagnosis: name the contact
-                // that violates its friction cone most, and by how much (N).
-                let mu = statics.friction_coefficient;
-                let (slack, worst) = s
-                    .solution
-                    .contact_forces_n
-                    .iter()
-                    .zip(&frame.contacts)
-                    .map(|(f, c)| (mu * f.z - f.x.hypot(f.y), c.frame))
-                    .fold(
-                        (f64::INFINITY, usize::MAX),
-                        |a, b| if b.0 < a.0 { b } else { a },
-                    );
-                let what = if status == StaticsStatus::NotConverged {
-                    "not converged"
-                } else {
-                    "infeasible"
-                };
-                let name = robot
-                    .frames()
-                    .get(worst)
-                    .map_or("no contact", |f| f.name.as_str());
-                violations.push(violation(
-                    ViolationKind::StaticsInfeasible,
-                    format!("{what}: cone slack at {name}"),
-                    slack,
-                    0.0,
-                ));
-            }
+    // Torques: gravity and inertia on the planned contacts, or on what touches the floor.
+    let (torque, failure) = frame_torque(
+        robot,
+        frames,
+        index,
+        &s.workspace,
+        &s.contacts,
+        torque_settings,
+        &mut s.torque,
+    )?;
+    if let Some(failure) = failure {
+        violations.push(violation(
+            ViolationKind::StaticsInfeasible,
+            failure.reason,
+            failure.value,
+            0.0,
+        ));
+    }
+    for (j, joint) in robot.joints().iter().enumerate() {
+        let limit = settings.effort_scale * joint.limits.effort;
+        if joint.mimic.is_some() || !(limit.is_finite() && limit > 0.0) {
+            continue;
+        }
+        let tau = torque.torque_nm[j];
+        if tau.abs() > limit {
+            violations.push(violation(
+                ViolationKind::Torque,
+                joint.name.clone(),
+                tau,
+                limit.copysign(tau),
+            ));
         }
     }
 
@@ -233,6 +200,6 @@ pub(super) fn check_frame(
         stability_margin_m,
         highest_point_m,
         lowest_point_m: lowest.0,
-        torque_peak,
+        torque,
     })
 }
