@@ -210,6 +210,22 @@ fn the_default_cycle_is_counted_whole_with_the_model_of_each_figure() {
         assert!(p.ratio < 0.45, "{p:?}");
         assert_eq!(p.frames_off_plan, 15);
     }
+    // With every point within 25 mm of the floor as a support (the lifted forearms too), every
+    // frame is carried within the cones, and the shoulder pitch needs less (measured 26 %).
+    let wide = CheckSettings {
+        support_height_m: 0.025,
+        ..CheckSettings::default()
+    };
+    let wide = check_motion(&model.robot, &cycle.frames, &wide).unwrap();
+    assert_eq!(wide.torque_models.unbounded_least_squares, 0);
+    for p in wide
+        .segment_torque_peaks
+        .iter()
+        .filter(|p| p.segment == "arms_forward" && p.joint.ends_with("ShoulderPitch"))
+    {
+        println!("25 mm: {p:?}");
+        assert!(p.ratio < 0.3, "{p:?}");
+    }
     let segments: std::collections::HashSet<_> = report
         .segment_torque_peaks
         .iter()

@@ -20,8 +20,8 @@
 //!   active contact point within `contact_height_tolerance_m` of the floor.
 //!
 //! The report also gives the extremes (smallest margin, highest and lowest point, largest torque
-//! and velocity ratios) and where they occur. The per-frame work (kinematics and statics, tens of
-//! microseconds to about half a millisecond a frame) runs in parallel; the result does not depend
+//! and velocity ratios) and where they occur. The per-frame work (kinematics, inverse dynamics
+//! and two to three statics solves, about 0.2 to 3 ms a frame) runs in parallel; the result does not depend
 //! on the number of threads.
 
 pub mod floor_supports;

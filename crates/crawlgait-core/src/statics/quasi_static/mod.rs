@@ -44,6 +44,10 @@
 //!    and a zero cone (balance), solved by Clarabel, then projected back onto the balance
 //!    equations so that the residual is at rounding level.
 //!
+//! A moving robot: [`solve_loaded_into`] adds a generalized force to `g` (the inertial force
+//! `M a + h` of [`crate::kinematics::inverse_dynamics`]), so the contacts and motors carry
+//! gravity and inertia together by the same method.
+//!
 //! Units: N, N m, metres, world frame.
 
 // Dense linear algebra on small matrices reads best with explicit indices.
