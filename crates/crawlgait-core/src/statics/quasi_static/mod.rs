@@ -44,6 +44,10 @@
 //!    and a zero cone (balance), solved by Clarabel, then projected back onto the balance
 //!    equations so that the residual is at rounding level.
 //!
+//! A moving robot: [`solve_loaded_into`] adds a generalized force to `g` (the inertial force
+//! `M a + h` of [`crate::kinematics::inverse_dynamics`]), so the contacts and motors carry
+//! gravity and inertia together by the same method.
+//!
 //! Units: N, N m, metres, world frame.
 
 // Dense linear algebra on small matrices reads best with explicit indices.
@@ -62,7 +66,9 @@ pub mod solve;
 pub use scratch::StaticsScratch;
 pub use settings::{StaticsMethod, StaticsSettings, default_joint_weights};
 pub use sliding::WarmStart;
-pub use solve::{solve_quasi_static, solve_quasi_static_into, solve_quasi_static_warm};
+pub use solve::{
+    solve_loaded_into, solve_quasi_static, solve_quasi_static_into, solve_quasi_static_warm,
+};
 
 use nalgebra::{Point3, Unit, Vector3};
 
