@@ -34,7 +34,12 @@ fn nao_table1_grid_bodies_above_the_floor() {
     let choice = model
         .elbow_distance_choice
         .clone()
-        .expect("the default d_e is computed");
+        .expect("the default d_e is computed")
+        .0;
+    let clearance = model
+        .body_clearance()
+        .expect("the full search runs")
+        .expect("the default d_e has a grid");
     let (_, joint_interval) =
         crawlgait_core::kinematics::crawl_model::CrawlModel::nao().expect("nao");
     assert_eq!(Some(choice.joint_interval), joint_interval);
@@ -51,9 +56,9 @@ fn nao_table1_grid_bodies_above_the_floor() {
          clearance {:.3} mm at {:?} deg; {} poses in the floor",
         choice.body_interval,
         choice.elbow_distance,
-        choice.clearance * 1000.0,
-        choice.lowest_pose.map(rad_to_deg),
-        choice.poses_in_floor
+        clearance.clearance * 1000.0,
+        clearance.lowest_pose.map(rad_to_deg),
+        clearance.poses_in_floor
     );
 
     // The whole grid at the default d_e, through the full pose (an independent path).
@@ -95,25 +100,25 @@ fn nao_table1_grid_bodies_above_the_floor() {
     println!("poses in the floor per shape: {by_shape:?}");
     println!("per -alpha (0.1 deg): {by_alpha:?}");
     println!("per theta3 (0.1 deg): {by_theta3:?}");
-    assert_abs_diff_eq!(worst, choice.clearance, epsilon = 1e-12);
-    assert_eq!(in_floor, choice.poses_in_floor);
+    assert_abs_diff_eq!(worst, clearance.clearance, epsilon = 1e-12);
+    assert_eq!(in_floor, clearance.poses_in_floor);
     // The finding: about 20 mm of the worst pose stay in the floor at the default, 17 mm at the
     // best d_e.
-    let (best_d_e, best_clearance) = choice.max_clearance;
+    let (best_d_e, best_clearance) = clearance.max_clearance;
     println!(
         "highest clearance {:.3} mm at d_e {best_d_e:.6} m",
         best_clearance * 1000.0
     );
     assert!(
-        (-0.021..-0.019).contains(&choice.clearance),
+        (-0.021..-0.019).contains(&clearance.clearance),
         "{}",
-        choice.clearance
+        clearance.clearance
     );
     assert!(
         (-0.018..-0.016).contains(&best_clearance),
         "{best_clearance}"
     );
-    assert!(best_clearance > choice.clearance);
+    assert!(best_clearance > clearance.clearance);
 
     // No d_e of the joint interval does better: the two corners alone never both clear.
     let corner_low = |d_e: f64, degrees: [f64; 3]| {

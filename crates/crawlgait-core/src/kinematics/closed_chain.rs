@@ -161,7 +161,13 @@ impl ClosedChain {
     /// Errors: [`Error::NonFinite`] for a non-finite angle; [`Error::InvalidParameter`] when the
     /// ankle->shoulder sub-chain folds back onto the ankle (`K = 0`, `theta2` undetermined).
     pub fn solve_all(&self, theta3: f64, theta4: f64, alpha: f64) -> Result<Vec<ClosedChainPose>> {
-        Ok(self.solve_roots(theta3, theta4, alpha)?.poses)
+        Ok(self.solve_roots(theta3, theta4, alpha)?.poses().to_vec())
+    }
+
+    /// Whether [`ClosedChain::solve`] succeeds, without building its answer or error.
+    pub fn solves(&self, theta3: f64, theta4: f64, alpha: f64) -> bool {
+        self.solve_roots(theta3, theta4, alpha)
+            .is_ok_and(|roots| roots.poses().iter().any(ClosedChainPose::is_above_floor))
     }
 
     /// The root that keeps ankle, knee, hip and shoulder strictly above the floor (`z > 0`). If
@@ -175,7 +181,7 @@ impl ClosedChain {
     /// root puts a joint at or below the floor.
     pub fn solve(&self, theta3: f64, theta4: f64, alpha: f64) -> Result<ClosedChainPose> {
         let roots = self.solve_roots(theta3, theta4, alpha)?;
-        if roots.poses.is_empty() {
+        if roots.count == 0 {
             return Err(Error::Unreachable {
                 what: format!(
                     "closed chain toe->shoulder (d_e {} m, h_e {} m, theta3 {theta3} rad, \
@@ -188,15 +194,16 @@ impl ClosedChain {
             });
         }
         // Sorted by ankle height, so the first root above the floor is the preferred one.
-        if let Some(pose) = roots.poses.iter().find(|p| p.is_above_floor()) {
+        if let Some(pose) = roots.poses().iter().find(|p| p.is_above_floor()) {
             return Ok(*pose);
         }
-        let (joint, height) = roots.poses.iter().map(ClosedChainPose::lowest_joint).fold(
-            ("ankle", f64::NEG_INFINITY),
-            |best, low| {
+        let (joint, height) = roots
+            .poses()
+            .iter()
+            .map(ClosedChainPose::lowest_joint)
+            .fold(("ankle", f64::NEG_INFINITY), |best, low| {
                 if low.1 > best.1 { low } else { best }
-            },
-        );
+            });
         Err(Error::BelowFloor {
             what: format!(
                 "closed chain (d_e {} m, h_e {} m, theta3 {theta3} rad, theta4 {theta4} rad, \
@@ -227,8 +234,13 @@ impl ClosedChain {
                 "the ankle->shoulder sub-chain folds back onto the ankle (K = 0): theta2 is undetermined",
             ));
         }
+        let unset = ClosedChainPose {
+            theta: [0.0; 5],
+            points: [[0.0; 2]; 6],
+        };
         let mut roots = Roots {
-            poses: Vec::with_capacity(2),
+            roots: [unset; 2],
+            count: 0,
             distance,
             reach_min,
             reach_max,
@@ -258,23 +270,36 @@ impl ClosedChain {
             let theta1 = (k4 * tx + k3 * ty).atan2(k3 * tx - k4 * ty);
             let theta5 = wrap_angle(alpha - theta1 - theta2 - theta3 - theta4); // (4.10)
             let theta = [theta1, theta2, theta3, theta4, theta5];
-            roots.poses.push(ClosedChainPose {
+            roots.roots[roots.count] = ClosedChainPose {
                 theta,
                 points: self.forward(theta),
-            });
+            };
+            roots.count += 1;
         }
         roots
-            .poses
+            .poses_mut()
             .sort_by(|p, q| q.points[1][1].total_cmp(&p.points[1][1]));
         Ok(roots)
     }
 }
 
 struct Roots {
-    poses: Vec<ClosedChainPose>,
+    /// The first `count` entries are the roots.
+    roots: [ClosedChainPose; 2],
+    count: usize,
     distance: f64,
     reach_min: f64,
     reach_max: f64,
+}
+
+impl Roots {
+    fn poses(&self) -> &[ClosedChainPose] {
+        &self.roots[..self.count]
+    }
+
+    fn poses_mut(&mut self) -> &mut [ClosedChainPose] {
+        &mut self.roots[..self.count]
+    }
 }
 
 /// `(K1, K2)` of (4.14)-(4.15): the ankle->shoulder vector of the rigid tibia-thigh-trunk
@@ -332,27 +357,10 @@ pub fn common_elbow_distance_interval(
     if poses.is_empty() {
         return None;
     }
-    let hulls: Option<Vec<(f64, f64)>> = poses
-        .par_iter()
-        .map(|&(t3, t4, a)| reach_hull(lengths, elbow_height, t3, t4, a))
-        .collect();
-    let (low, high) = hulls?
-        .into_iter()
-        .fold((f64::NEG_INFINITY, f64::INFINITY), |acc, iv| {
-            (acc.0.max(iv.0), acc.1.min(iv.1))
-        });
-    if low > high {
-        return None;
-    }
-    let chain_at = |d_e: f64| ClosedChain::new(lengths, d_e, elbow_height);
-    let pose_solves =
-        |chain: &ClosedChain, &(t3, t4, a): &(f64, f64, f64)| chain.solve(t3, t4, a).is_ok();
-    let all_solve = |d_e: f64| {
-        chain_at(d_e).is_ok_and(|chain| poses.par_iter().all(|p| pose_solves(&chain, p)))
-    };
+    let (low, high) = common_reach_hull(lengths, elbow_height, &poses)?;
     let sample = scan_sample(low, high, COMMON_SCAN_SAMPLES);
     let flags: Vec<bool> = (0..=COMMON_SCAN_SAMPLES)
-        .map(|i| all_solve(sample(i)))
+        .map(|i| all_solve(lengths, elbow_height, &poses, sample(i)))
         .collect();
     // The longest run of successes (first of equal length).
     let best =
@@ -366,47 +374,9 @@ pub fn common_elbow_distance_interval(
                 }
             });
     let (start, end) = best?;
-    // The poses failing at `bad` (next to the run's end `good`) bind that end. Narrowed by
-    // sub-scans towards `good` (the pose with the extreme end keeps failing closest to `good`),
-    // then the end is that of the remaining poses' own intervals.
-    let binding_end = |mut bad: f64, mut good: f64, pick_low: bool| -> Option<f64> {
-        let fails_at = |d_e: f64, candidates: &[(f64, f64, f64)]| -> Vec<(f64, f64, f64)> {
-            let chain = chain_at(d_e).ok();
-            candidates
-                .par_iter()
-                .filter(|p| chain.as_ref().is_none_or(|c| !pose_solves(c, p)))
-                .copied()
-                .collect()
-        };
-        let mut binding = fails_at(bad, &poses);
-        for _ in 0..BINDING_ROUNDS {
-            if binding.len() <= BINDING_POSES {
-                break;
-            }
-            let sub = |k: usize| bad + (good - bad) * k as f64 / BINDING_SUB_SAMPLES as f64;
-            match (1..BINDING_SUB_SAMPLES)
-                .rev()
-                .map(|k| (k, fails_at(sub(k), &binding)))
-                .find(|(_, failing)| !failing.is_empty())
-            {
-                Some((k, failing)) => (bad, good, binding) = (sub(k), sub(k + 1), failing),
-                // Every binding end lies between `bad` and the first sub-sample.
-                None => good = sub(1),
-            }
-        }
-        let ends: Option<Vec<f64>> = binding
-            .par_iter()
-            .map(|&(t3, t4, a)| {
-                elbow_distance_interval(lengths, elbow_height, t3, t4, a)
-                    .map(|iv| if pick_low { iv.0 } else { iv.1 })
-            })
-            .collect();
-        let ends = ends?;
-        if pick_low {
-            ends.into_iter().reduce(f64::max)
-        } else {
-            ends.into_iter().reduce(f64::min)
-        }
+    let binding_end = |bad: f64, good: f64, pick_low: bool| -> Option<f64> {
+        let failing = fails_at(lengths, elbow_height, bad, &poses);
+        binding_end(lengths, elbow_height, failing, bad, good, pick_low)
     };
     let common_low = if start == 0 {
         low
@@ -419,6 +389,145 @@ pub fn common_elbow_distance_interval(
         binding_end(sample(end + 1), sample(end), false)?
     };
     (common_low <= common_high).then_some((common_low, common_high))
+}
+
+/// [`common_elbow_distance_interval`] of `poses`, found from the own intervals of a few
+/// `candidates` (poses expected to bind, such as the grid's corners) instead of a scan of the
+/// whole range: their intersection `[a, b]` is checked with every pose solved at its middle and
+/// ends, and an end at which some poses fail is refined from the failing poses as the full scan
+/// refines it. With one-piece success sets (the full scan's assumption too) this is the
+/// intersection of the per-pose intervals, the full scan's value to the bit; if the middle of
+/// `[a, b]` does not solve every pose, the full scan runs.
+pub fn common_elbow_distance_interval_from(
+    lengths: [f64; 5],
+    elbow_height: f64,
+    poses: &[(f64, f64, f64)],
+    candidates: &[(f64, f64, f64)],
+) -> Option<(f64, f64)> {
+    let full = || common_elbow_distance_interval(lengths, elbow_height, poses.iter().copied());
+    if poses.is_empty() || candidates.is_empty() {
+        return full();
+    }
+    let (low, high) = common_reach_hull(lengths, elbow_height, poses)?;
+    let own: Option<Vec<(f64, f64)>> = candidates
+        .par_iter()
+        .map(|&(t3, t4, a)| elbow_distance_interval(lengths, elbow_height, t3, t4, a))
+        .collect();
+    let Some((a, b)) = own.map(|own| {
+        own.into_iter()
+            .fold((low, high), |acc, iv| (acc.0.max(iv.0), acc.1.min(iv.1)))
+    }) else {
+        return full();
+    };
+    let middle = 0.5 * (a + b);
+    if a > b || !all_solve(lengths, elbow_height, poses, middle) {
+        return full();
+    }
+    // A candidate end inside the hull fails that candidate at the hull's end (one piece), so the
+    // hull's end is checked only when the candidates reach it.
+    let end = |candidate_end: f64, range_end: f64, pick_low: bool| -> Option<f64> {
+        if candidate_end.to_bits() == range_end.to_bits()
+            && all_solve(lengths, elbow_height, poses, range_end)
+        {
+            return Some(range_end);
+        }
+        let failing = fails_at(lengths, elbow_height, candidate_end, poses);
+        if failing.is_empty() {
+            return Some(candidate_end);
+        }
+        binding_end(
+            lengths,
+            elbow_height,
+            failing,
+            candidate_end,
+            middle,
+            pick_low,
+        )
+    };
+    let common = (end(a, low, true)?, end(b, high, false)?);
+    (common.0 <= common.1).then_some(common)
+}
+
+/// The intersection of the poses' reach hulls, or `None` when it is empty or a pose has none.
+fn common_reach_hull(
+    lengths: [f64; 5],
+    elbow_height: f64,
+    poses: &[(f64, f64, f64)],
+) -> Option<(f64, f64)> {
+    let hulls: Option<Vec<(f64, f64)>> = poses
+        .par_iter()
+        .map(|&(t3, t4, a)| reach_hull(lengths, elbow_height, t3, t4, a))
+        .collect();
+    let (low, high) = hulls?
+        .into_iter()
+        .fold((f64::NEG_INFINITY, f64::INFINITY), |acc, iv| {
+            (acc.0.max(iv.0), acc.1.min(iv.1))
+        });
+    (low <= high).then_some((low, high))
+}
+
+/// Whether every pose of `poses` solves (above the floor) at elbow distance `d_e`.
+fn all_solve(lengths: [f64; 5], elbow_height: f64, poses: &[(f64, f64, f64)], d_e: f64) -> bool {
+    ClosedChain::new(lengths, d_e, elbow_height)
+        .is_ok_and(|chain| poses.par_iter().all(|&(t3, t4, a)| chain.solves(t3, t4, a)))
+}
+
+/// The poses of `poses` that do not solve (above the floor) at elbow distance `d_e`.
+fn fails_at(
+    lengths: [f64; 5],
+    elbow_height: f64,
+    d_e: f64,
+    poses: &[(f64, f64, f64)],
+) -> Vec<(f64, f64, f64)> {
+    let chain = ClosedChain::new(lengths, d_e, elbow_height).ok();
+    poses
+        .par_iter()
+        .filter(|&&(t3, t4, a)| chain.as_ref().is_none_or(|c| !c.solves(t3, t4, a)))
+        .copied()
+        .collect()
+}
+
+/// The common interval's end between `bad` (where the poses `binding` fail) and `good` (where
+/// every pose solves): the poses failing at `bad` bind that end. Narrowed by sub-scans towards
+/// `good` (the pose with the extreme end keeps failing closest to `good`), then the end is that
+/// of the remaining poses' own intervals (the largest low end when `pick_low`, else the smallest
+/// high end).
+fn binding_end(
+    lengths: [f64; 5],
+    elbow_height: f64,
+    mut binding: Vec<(f64, f64, f64)>,
+    mut bad: f64,
+    mut good: f64,
+    pick_low: bool,
+) -> Option<f64> {
+    for _ in 0..BINDING_ROUNDS {
+        if binding.len() <= BINDING_POSES {
+            break;
+        }
+        let sub = |k: usize| bad + (good - bad) * k as f64 / BINDING_SUB_SAMPLES as f64;
+        match (1..BINDING_SUB_SAMPLES)
+            .rev()
+            .map(|k| (k, fails_at(lengths, elbow_height, sub(k), &binding)))
+            .find(|(_, failing)| !failing.is_empty())
+        {
+            Some((k, failing)) => (bad, good, binding) = (sub(k), sub(k + 1), failing),
+            // Every binding end lies between `bad` and the first sub-sample.
+            None => good = sub(1),
+        }
+    }
+    let ends: Option<Vec<f64>> = binding
+        .par_iter()
+        .map(|&(t3, t4, a)| {
+            elbow_distance_interval(lengths, elbow_height, t3, t4, a)
+                .map(|iv| if pick_low { iv.0 } else { iv.1 })
+        })
+        .collect();
+    let ends = ends?;
+    if pick_low {
+        ends.into_iter().reduce(f64::max)
+    } else {
+        ends.into_iter().reduce(f64::min)
+    }
 }
 
 /// The hull `[min, max]` of the `d_e` (metres, `> 0`) at which the chain of this pose can close
@@ -477,8 +586,7 @@ pub(crate) fn elbow_distance_pieces(
     };
     let succeeds = |d_e: f64| {
         ClosedChain::new(lengths, d_e, elbow_height)
-            .and_then(|chain| chain.solve(theta3, theta4, alpha))
-            .is_ok()
+            .is_ok_and(|chain| chain.solves(theta3, theta4, alpha))
     };
     let mut pieces = Vec::new();
     for (tx_low, tx_high) in tx_ranges {

@@ -17,7 +17,9 @@ use std::sync::Arc;
 
 use nalgebra::{IsometryMatrix3, Point3, Vector3};
 
-use super::closed_chain::{ClosedChain, common_elbow_distance_interval};
+use super::closed_chain::{
+    ClosedChain, common_elbow_distance_interval, common_elbow_distance_interval_from,
+};
 use super::forward::{forward_kinematics, frame_placement};
 use super::profile::RobotProfile;
 use crate::model::{RobotModel, Workspace};
@@ -27,8 +29,8 @@ use crate::{Error, Result};
 #[path = "elbow_distance_choice.rs"]
 mod elbow_distance_choice;
 pub use elbow_distance_choice::{
-    BODY_FLOOR_TOLERANCE, ElbowDistanceChoice, choose_elbow_distance, grid_lowest_body_points,
-    lowest_body_point,
+    BODY_FLOOR_TOLERANCE, BodyClearance, ElbowDistanceChoice, body_clearance,
+    choose_elbow_distance, choose_elbow_distance_fast, grid_lowest_body_points, lowest_body_point,
 };
 
 /// Planar geometry of the robot, derived from its model and profile.
@@ -101,9 +103,10 @@ pub struct CrawlModel {
     pub template: Vec<f64>,
     /// Arm geometry for the closed-form arm mapping.
     pub arm_layout: ArmLayout,
-    /// How the default elbow distance was chosen (joint and body intervals, clearance), when it
-    /// was computed from a grid; kept by [`CrawlModel::with_elbow_distance`].
-    pub elbow_distance_choice: Option<ElbowDistanceChoice>,
+    /// How the default elbow distance was chosen (joint and body intervals) and over which grid,
+    /// when it was computed from one; kept by [`CrawlModel::with_elbow_distance`]. The body's
+    /// clearance over that grid: [`CrawlModel::body_clearance`].
+    pub elbow_distance_choice: Option<(ElbowDistanceChoice, ElbowDistance)>,
 }
 
 /// The arm geometry the closed-form (Nao) arm mapping needs, per side (left, right).
@@ -189,10 +192,69 @@ impl ElbowDistance {
         }
         poses
     }
+
+    /// The grid's eight corners and its centre (the pose at each axis's middle index), the poses
+    /// the fast interval and body checks start from; empty for `Given`.
+    pub fn extreme_poses(&self) -> Vec<[f64; 3]> {
+        let ElbowDistance::MiddleOfCommonInterval {
+            theta3,
+            theta4,
+            alpha,
+        } = self
+        else {
+            return Vec::new();
+        };
+        let axes = [
+            axis_values(*theta3),
+            axis_values(*theta4),
+            axis_values(*alpha),
+        ];
+        let pick = |axis: usize, which: usize| -> f64 {
+            let values = &axes[axis];
+            match which {
+                0 => values[0],
+                1 => values[values.len() - 1],
+                _ => values[(values.len() - 1) / 2],
+            }
+        };
+        let mut poses = Vec::with_capacity(9);
+        for corner in 0..8 {
+            poses.push([
+                pick(0, corner & 1),
+                pick(1, (corner >> 1) & 1),
+                pick(2, (corner >> 2) & 1),
+            ]);
+        }
+        poses.push([pick(0, 2), pick(1, 2), pick(2, 2)]);
+        poses
+    }
+}
+
+fn as_tuples(poses: &[[f64; 3]]) -> Vec<(f64, f64, f64)> {
+    poses.iter().map(|&[a, b, c]| (a, b, c)).collect()
+}
+
+/// The joint interval of [`reachable_elbow_distance_interval`], found from the grid's extreme
+/// poses ([`common_elbow_distance_interval_from`]): the same interval, in milliseconds.
+pub fn reachable_elbow_distance_interval_fast(
+    geometry: &PlanarGeometry,
+    grid: &ElbowDistance,
+) -> Option<(f64, f64)> {
+    let poses = grid.grid_poses();
+    if poses.is_empty() {
+        return None;
+    }
+    common_elbow_distance_interval_from(
+        geometry.lengths,
+        geometry.elbow_height,
+        &as_tuples(&poses),
+        &as_tuples(&grid.extreme_poses()),
+    )
 }
 
 /// The interval of elbow distances over which every grid pose is reachable with its joints above
-/// the floor (the joint interval; the collision shapes are not checked here).
+/// the floor (the joint interval; the collision shapes are not checked here), by a scan of the
+/// whole grid (the reference [`reachable_elbow_distance_interval_fast`] is tested against).
 pub fn reachable_elbow_distance_interval(
     geometry: &PlanarGeometry,
     grid: &ElbowDistance,
@@ -244,22 +306,21 @@ impl CrawlModel {
         let joints = resolve_joints(&robot, &profile)?;
         let frames = resolve_frames(&robot, &profile)?;
         let geometry = derive_geometry(&robot, &profile, &joints, &frames)?;
-        let (d_e, interval) = match &elbow_distance {
-            ElbowDistance::Given(d) => (*d, None),
-            grid => {
-                let interval =
-                    reachable_elbow_distance_interval(&geometry, grid).ok_or_else(|| {
-                        Error::Unreachable {
+        let (d_e, interval) =
+            match &elbow_distance {
+                ElbowDistance::Given(d) => (*d, None),
+                grid => {
+                    let interval = reachable_elbow_distance_interval_fast(&geometry, grid)
+                        .ok_or_else(|| Error::Unreachable {
                             what: "the whole torque-table grid with one toe-to-elbow distance"
                                 .into(),
                             distance: f64::NAN,
                             reach_min: 0.0,
                             reach_max: geometry.lengths.iter().sum(),
-                        }
-                    })?;
-                (0.5 * (interval.0 + interval.1), Some(interval))
-            }
-        };
+                        })?;
+                    (0.5 * (interval.0 + interval.1), Some(interval))
+                }
+            };
         let chain = ClosedChain::new(geometry.lengths, d_e, geometry.elbow_height)?;
         let mut template = robot.neutral_configuration();
         for (name, value) in &profile.fixed_joints_deg {
@@ -279,22 +340,37 @@ impl CrawlModel {
             elbow_distance_choice: None,
         };
         if let Some(joint_interval) = interval {
-            let choice =
-                choose_elbow_distance(&model, &elbow_distance.grid_poses(), joint_interval)?;
+            let choice = choose_elbow_distance_fast(
+                &model,
+                &elbow_distance.grid_poses(),
+                &elbow_distance.extreme_poses(),
+                joint_interval,
+            )?;
             model.chain = ClosedChain::new(
                 model.geometry.lengths,
                 choice.elbow_distance,
                 model.geometry.elbow_height,
             )?;
-            model.elbow_distance_choice = Some(choice);
+            model.elbow_distance_choice = Some((choice, elbow_distance));
         }
         Ok((model, interval))
     }
 
+    /// The body's clearance over the grid the default elbow distance was chosen for (the worst
+    /// pose, how many poses have a shape in the floor, the highest-clearance `d_e`), or `None`
+    /// when the distance was given. Several scans of the whole grid (0.4 s for the Nao's
+    /// 9,975 poses on two cores).
+    pub fn body_clearance(&self) -> Result<Option<BodyClearance>> {
+        let Some((choice, grid)) = &self.elbow_distance_choice else {
+            return Ok(None);
+        };
+        body_clearance(self, &grid.grid_poses(), choice).map(Some)
+    }
+
     /// The embedded Nao with its profile and the default elbow distance for the seed's Table 1
     /// grid (see [`ElbowDistance::MiddleOfCommonInterval`]; no `d_e` keeps the Nao's whole body out
-    /// of the floor over that grid, so it is the highest-clearance one). Computed once per process
-    /// (the searches solve the chain for the 9,975 grid poses a few times) and shared.
+    /// of the floor over that grid, so it is the joint interval's middle). Computed once per
+    /// process (a few milliseconds: the fast interval and body checks) and shared.
     pub fn nao() -> Result<(Self, Option<(f64, f64)>)> {
         static NAO: std::sync::OnceLock<CachedCrawlModel> = std::sync::OnceLock::new();
         NAO.get_or_init(|| {

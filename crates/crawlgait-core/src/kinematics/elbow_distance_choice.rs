@@ -14,12 +14,19 @@
 //! floor in the crawl cycle's set-down, which the middle's do not. The cost model marks the poses
 //! in the floor as violations either way, so the optimizer keeps out of them.
 //!
-//! Search, fast enough for every program start: the full grid is evaluated at the joint
-//! interval's ends and middle, and the poses lowest there are the candidates. `f` restricted to
-//! the candidates is scanned and refined by golden-section search; then the full grid is evaluated
-//! at the result. If no other pose is lower there, the result maximizes `f` itself (`f` is at most
-//! the candidates' minimum everywhere and equal to it there); otherwise the lowest poses join
-//! the candidates and the search repeats.
+//! Full search ([`choose_elbow_distance`], 0.4 s on the Nao's 9,975 poses): the full grid is
+//! evaluated at the joint interval's ends and middle, and the poses lowest there are the
+//! candidates. `f` restricted to the candidates is scanned and refined by golden-section search;
+//! then the full grid is evaluated at the result. If no other pose is lower there, the result
+//! maximizes `f` itself (`f` is at most the candidates' minimum everywhere and equal to it there);
+//! otherwise the lowest poses join the candidates and the search repeats.
+//!
+//! At every start ([`choose_elbow_distance_fast`], a few milliseconds): the same search on the
+//! grid's corners and centre alone. Their clearance bounds `f` from above at every `d_e`, so if
+//! its maximum is below the floor tolerance no body interval exists and the choice is the joint
+//! interval's middle, exactly the full search's; only otherwise does the full search run. The
+//! clearance figures (worst pose, poses in the floor, the highest-clearance `d_e`) need the full
+//! grid and are computed on demand ([`body_clearance`]; the CLI caches them on disk).
 
 use rayon::prelude::*;
 
@@ -45,10 +52,17 @@ const GOLDEN_WIDTH: f64 = 1e-9;
 /// Width (m) at which the body interval's bisection stops.
 const BODY_INTERVAL_WIDTH: f64 = 1e-7;
 
+/// Width (m) at which the fast choice's golden-section search stops.
+const CERTIFICATE_WIDTH: f64 = 1e-7;
+
+/// Margin (m) below `-BODY_FLOOR_TOLERANCE` the candidates' best clearance must keep for the fast
+/// choice to rule out a body interval.
+const CERTIFICATE_MARGIN: f64 = 1e-6;
+
 /// Rounds of candidate search before giving up on the certificate.
 const MAX_ROUNDS: usize = 8;
 
-/// How the default elbow distance was chosen over a grid, with the intervals and clearance.
+/// How the default elbow distance was chosen over a grid, with its intervals.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ElbowDistanceChoice {
     /// `d_e` range (m) over which every grid pose solves with its joints above the floor.
@@ -59,14 +73,20 @@ pub struct ElbowDistanceChoice {
     /// The chosen `d_e` (m): the middle of `body_interval`, or else the middle of the joint
     /// interval.
     pub elbow_distance: f64,
+}
+
+/// The body's clearance over the grid: what [`body_clearance`] reports about a choice (a scan
+/// of the whole grid, several times: computed on demand, not at every start).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyClearance {
     /// The `d_e` of the joint interval with the highest clearance (m) and that clearance (m).
     pub max_clearance: (f64, f64),
-    /// Lowest collision-shape point over the grid at `elbow_distance` (m); negative: in the floor.
+    /// Lowest collision-shape point over the grid at the chosen `d_e` (m); negative: in the floor.
     pub clearance: f64,
     /// The grid pose `(theta3, theta4, alpha)` (rad) with that lowest point.
     pub lowest_pose: [f64; 3],
-    /// Number of grid poses with a collision shape below `-BODY_FLOOR_TOLERANCE` at
-    /// `elbow_distance`.
+    /// Number of grid poses with a collision shape below `-BODY_FLOOR_TOLERANCE` at the chosen
+    /// `d_e`.
     pub poses_in_floor: usize,
 }
 
@@ -122,7 +142,8 @@ fn add_lowest(values: &[f64], candidates: &mut Vec<usize>) {
     candidates.dedup();
 }
 
-/// Chooses the elbow distance for `poses` (rad) within `joint_interval` (see the module doc).
+/// Chooses the elbow distance for `poses` (rad) within `joint_interval` by the full search of
+/// the module doc, with the body's clearance over the grid.
 ///
 /// Errors: [`Error::InvalidParameter`] for an empty grid; the solver's error if a pose does not
 /// solve inside the joint interval.
@@ -130,7 +151,7 @@ pub fn choose_elbow_distance(
     model: &CrawlModel,
     poses: &[[f64; 3]],
     joint_interval: (f64, f64),
-) -> Result<ElbowDistanceChoice> {
+) -> Result<(ElbowDistanceChoice, BodyClearance)> {
     if poses.is_empty() {
         return Err(Error::invalid_parameter(
             "elbow distance grid",
@@ -146,19 +167,15 @@ pub fn choose_elbow_distance(
             &mut candidates,
         );
     }
-    let mut scratch = model.clone();
-    let mut ws = model.workspace();
-    let mut q = vec![0.0; model.robot.nq()];
-    let g = &model.geometry;
+    let mut clearance_of = CandidateClearance::new(model);
     let mut candidate_clearance = |d_e: f64, candidates: &[usize]| -> Result<f64> {
-        scratch.chain = ClosedChain::new(g.lengths, d_e, g.elbow_height)?;
-        candidates.iter().try_fold(f64::INFINITY, |low, &i| {
-            Ok(low.min(lowest_body_point(&scratch, &mut ws, &mut q, poses[i])?))
-        })
+        clearance_of.lowest(d_e, candidates.iter().map(|&i| poses[i]))
     };
     let mut best: Option<(f64, f64)> = None;
     for _ in 0..MAX_ROUNDS {
-        let d_star = maximize(low, high, |d| candidate_clearance(d, &candidates))?;
+        let d_star = maximize(low, high, GOLDEN_WIDTH, |d| {
+            candidate_clearance(d, &candidates)
+        })?;
         let on_candidates = candidate_clearance(d_star, &candidates)?;
         let full = grid_lowest_body_points(model, d_star, poses)?;
         let (_, clearance) = lowest(&full);
@@ -195,15 +212,106 @@ pub fn choose_elbow_distance(
     };
     let full = grid_lowest_body_points(model, elbow_distance, poses)?;
     let (index, clearance) = lowest(&full);
-    Ok(ElbowDistanceChoice {
-        joint_interval,
-        body_interval,
-        elbow_distance,
-        max_clearance,
-        clearance,
-        lowest_pose: poses[index],
-        poses_in_floor: full.iter().filter(|&&v| v < -BODY_FLOOR_TOLERANCE).count(),
-    })
+    Ok((
+        ElbowDistanceChoice {
+            joint_interval,
+            body_interval,
+            elbow_distance,
+        },
+        BodyClearance {
+            max_clearance,
+            clearance,
+            lowest_pose: poses[index],
+            poses_in_floor: full.iter().filter(|&&v| v < -BODY_FLOOR_TOLERANCE).count(),
+        },
+    ))
+}
+
+/// The lowest collision-shape point over a few poses at one `d_e`, with reusable scratch.
+struct CandidateClearance<'a> {
+    model: &'a CrawlModel,
+    scratch: CrawlModel,
+    ws: Workspace,
+    q: Vec<f64>,
+}
+
+impl<'a> CandidateClearance<'a> {
+    fn new(model: &'a CrawlModel) -> Self {
+        Self {
+            model,
+            scratch: model.clone(),
+            ws: model.workspace(),
+            q: vec![0.0; model.robot.nq()],
+        }
+    }
+
+    fn lowest(&mut self, d_e: f64, poses: impl Iterator<Item = [f64; 3]>) -> Result<f64> {
+        let g = &self.model.geometry;
+        self.scratch.chain = ClosedChain::new(g.lengths, d_e, g.elbow_height)?;
+        let mut low = f64::INFINITY;
+        for p in poses {
+            low = low.min(lowest_body_point(
+                &self.scratch,
+                &mut self.ws,
+                &mut self.q,
+                p,
+            )?);
+        }
+        Ok(low)
+    }
+}
+
+/// Chooses the elbow distance as [`choose_elbow_distance`] does, fast when no `d_e` of the joint
+/// interval keeps the body out of the floor (the Nao over Table 1): the clearance of a few
+/// `candidates` (the grid's corners and centre) is an upper bound of the whole grid's at every
+/// `d_e`, so when its maximum over the joint interval (the same scan and golden-section search as
+/// the full search's, to 1e-7 m) is below `-BODY_FLOOR_TOLERANCE`, there is no body interval and
+/// the choice is the joint interval's middle, the full search's answer, without solving the grid.
+/// Otherwise the full search runs.
+///
+/// Errors: as [`choose_elbow_distance`]'s.
+pub fn choose_elbow_distance_fast(
+    model: &CrawlModel,
+    poses: &[[f64; 3]],
+    candidates: &[[f64; 3]],
+    joint_interval: (f64, f64),
+) -> Result<ElbowDistanceChoice> {
+    let (low, high) = joint_interval;
+    if !candidates.is_empty() {
+        let mut clearance_of = CandidateClearance::new(model);
+        let mut bound = |d: f64| clearance_of.lowest(d, candidates.iter().copied());
+        let d_star = maximize(low, high, CERTIFICATE_WIDTH, &mut bound)?;
+        if bound(d_star)? < -BODY_FLOOR_TOLERANCE - CERTIFICATE_MARGIN {
+            return Ok(ElbowDistanceChoice {
+                joint_interval,
+                body_interval: None,
+                elbow_distance: 0.5 * (low + high),
+            });
+        }
+    }
+    Ok(choose_elbow_distance(model, poses, joint_interval)?.0)
+}
+
+/// The body's clearance over `poses` for `choice` (the full search's report: several scans of
+/// the whole grid).
+///
+/// Errors: as [`choose_elbow_distance`]'s.
+pub fn body_clearance(
+    model: &CrawlModel,
+    poses: &[[f64; 3]],
+    choice: &ElbowDistanceChoice,
+) -> Result<BodyClearance> {
+    let (full_choice, clearance) = choose_elbow_distance(model, poses, choice.joint_interval)?;
+    if full_choice.elbow_distance.to_bits() != choice.elbow_distance.to_bits() {
+        return Err(Error::Solver {
+            what: "the elbow distance's body clearance".into(),
+            message: format!(
+                "the full search chose d_e {} m, the fast one {} m",
+                full_choice.elbow_distance, choice.elbow_distance
+            ),
+        });
+    }
+    Ok(clearance)
 }
 
 /// The last `d` from `good` (where `clear` holds) towards `limit` at which `clear` holds.
@@ -225,7 +333,7 @@ fn clear_end(good: f64, limit: f64, clear: &impl Fn(f64) -> Result<bool>) -> Res
 
 /// The `d` in `[low, high]` maximizing `f`: the best of `CANDIDATE_SCAN_SAMPLES + 1` samples,
 /// refined by golden-section search between its neighbours.
-fn maximize(low: f64, high: f64, mut f: impl FnMut(f64) -> Result<f64>) -> Result<f64> {
+fn maximize(low: f64, high: f64, width: f64, mut f: impl FnMut(f64) -> Result<f64>) -> Result<f64> {
     let n = CANDIDATE_SCAN_SAMPLES;
     let sample = |i: usize| low + (high - low) * i as f64 / n as f64;
     let mut best = (0, f64::NEG_INFINITY);
@@ -242,7 +350,7 @@ fn maximize(low: f64, high: f64, mut f: impl FnMut(f64) -> Result<f64>) -> Resul
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
     let (mut c, mut d) = (b - ratio * (b - a), a + ratio * (b - a));
     let (mut fc, mut fd) = (f(c)?, f(d)?);
-    while b - a > GOLDEN_WIDTH {
+    while b - a > width {
         if fc < fd {
             a = c;
             (c, fc) = (d, fd);
@@ -276,10 +384,10 @@ mod tests {
     fn maximize_finds_the_peak_of_a_min_of_lines() {
         // min(2 (x - 0.1), 0.5 - x): the lines cross at x = 7/30.
         let f = |x: f64| Ok((2.0 * (x - 0.1)).min(0.5 - x));
-        let x = maximize(0.0, 0.4, f).unwrap();
+        let x = maximize(0.0, 0.4, GOLDEN_WIDTH, f).unwrap();
         assert_abs_diff_eq!(x, 7.0 / 30.0, epsilon = 1e-8);
         // A peak at an end.
-        let x = maximize(0.0, 0.4, |x: f64| Ok(x)).unwrap();
+        let x = maximize(0.0, 0.4, GOLDEN_WIDTH, |x: f64| Ok(x)).unwrap();
         assert_abs_diff_eq!(x, 0.4, epsilon = 1e-8);
     }
 
@@ -306,8 +414,9 @@ mod tests {
         };
         let (model, joint) =
             CrawlModel::new(crate::model::nao(), RobotProfile::nao(), grid).expect("model");
-        let choice = model.elbow_distance_choice.clone().expect("choice");
+        let choice = model.elbow_distance_choice.clone().expect("choice").0;
         assert_eq!(Some(choice.joint_interval), joint);
+        let report = model.body_clearance().expect("report").expect("a grid");
         let (low, high) = choice.body_interval.expect("the body clears this grid");
         assert!(choice.joint_interval.0 <= low && high <= choice.joint_interval.1);
         assert_abs_diff_eq!(choice.elbow_distance, 0.5 * (low + high), epsilon = 0.0);
@@ -316,8 +425,8 @@ mod tests {
             choice.elbow_distance,
             epsilon = 0.0
         );
-        assert!(choice.clearance >= -BODY_FLOOR_TOLERANCE);
-        assert_eq!(choice.poses_in_floor, 0);
+        assert!(report.clearance >= -BODY_FLOOR_TOLERANCE);
+        assert_eq!(report.poses_in_floor, 0);
         let poses = grid.grid_poses();
         let worst = |d_e: f64| lowest(&grid_lowest_body_points(&model, d_e, &poses).unwrap()).1;
         for (end, outward, limit) in [
