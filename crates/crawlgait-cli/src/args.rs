@@ -292,16 +292,13 @@ pub struct CrawlModelChoice {
 }
 
 /// The closed-chain pose parameters, in degrees.
-#[derive(Debug, Args, Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub struct PoseAnglesDeg {
     /// Knee planar angle theta3 in degrees, in [-180, 180].
-    #[arg(long = "theta3", value_name = "DEG", allow_negative_numbers = true)]
     pub theta3_deg: f64,
     /// Hip planar angle theta4 in degrees, in [-180, 180].
-    #[arg(long = "theta4", value_name = "DEG", allow_negative_numbers = true)]
     pub theta4_deg: f64,
     /// Humerus angle below the floor alpha in degrees, in [-180, 0).
-    #[arg(long = "alpha", value_name = "DEG", allow_negative_numbers = true)]
     pub alpha_deg: f64,
 }
 
@@ -319,9 +316,38 @@ pub struct OutputChoice {
 /// `crawlgait pose`.
 #[derive(Debug, Args)]
 pub struct PoseArgs {
-    /// The pose.
-    #[command(flatten)]
-    pub angles: PoseAnglesDeg,
+    /// Knee planar angle theta3 in degrees, in [-180, 180].
+    #[arg(
+        long = "theta3",
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        required_unless_present = "batch",
+        conflicts_with = "batch"
+    )]
+    pub theta3_deg: Option<f64>,
+    /// Hip planar angle theta4 in degrees, in [-180, 180].
+    #[arg(
+        long = "theta4",
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        required_unless_present = "batch",
+        conflicts_with = "batch"
+    )]
+    pub theta4_deg: Option<f64>,
+    /// Humerus angle below the floor alpha in degrees, in [-180, 0).
+    #[arg(
+        long = "alpha",
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        required_unless_present = "batch",
+        conflicts_with = "batch"
+    )]
+    pub alpha_deg: Option<f64>,
+    /// Pose many: read one `theta3, theta4, alpha[, d_e]` per line (degrees, and metres for the
+    /// optional elbow distance; CSV, or JSON lines with `theta3_deg`, `theta4_deg`, `alpha_deg`
+    /// and `elbow_distance_m`) from FILE or `-` (stdin), and write one JSON object per line.
+    #[arg(long, value_name = "FILE|-", conflicts_with = "svg")]
+    pub batch: Option<PathBuf>,
     /// The crawl model.
     #[command(flatten)]
     pub model: CrawlModelChoice,
@@ -331,6 +357,17 @@ pub struct PoseArgs {
     /// Output format and file.
     #[command(flatten)]
     pub output: OutputChoice,
+}
+
+impl PoseArgs {
+    /// The single pose's angles (`None` with --batch).
+    pub fn angles(&self) -> Option<PoseAnglesDeg> {
+        Some(PoseAnglesDeg {
+            theta3_deg: self.theta3_deg?,
+            theta4_deg: self.theta4_deg?,
+            alpha_deg: self.alpha_deg?,
+        })
+    }
 }
 
 /// `crawlgait bench`.

@@ -7,6 +7,7 @@
 mod args;
 mod commands;
 mod config;
+mod elbow_distance_cache;
 mod svg;
 
 use std::process::ExitCode;

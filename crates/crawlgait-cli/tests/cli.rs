@@ -7,6 +7,8 @@ use approx::assert_abs_diff_eq;
 use serde_json::Value;
 
 const BIN: &str = env!("CARGO_BIN_EXE_crawlgait");
+/// The elbow-distance cache of the tests' runs (kept out of the user's).
+const CACHE: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/crawlgait-cache");
 const NAO_URDF: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../crawlgait-core/robots/nao.urdf"
@@ -48,7 +50,11 @@ const LEG_AND_ARM_JOINTS: [&str; 24] = [
 ];
 
 fn run(args: &[&str]) -> Output {
-    match Command::new(BIN).args(args).output() {
+    match Command::new(BIN)
+        .env("CRAWLGAIT_CACHE_DIR", CACHE)
+        .args(args)
+        .output()
+    {
         Ok(output) => output,
         Err(e) => panic!("could not run {BIN}: {e}"),
     }

@@ -8,6 +8,8 @@ use std::process::{Command, Output};
 use serde_json::Value;
 
 const BIN: &str = env!("CARGO_BIN_EXE_crawlgait");
+/// The elbow-distance cache of the tests' runs (kept out of the user's).
+const CACHE: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/crawlgait-cache");
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/crawlgait.toml");
 
 /// A coarse grid and a small budget keep each run to a few seconds.
@@ -23,7 +25,11 @@ const QUICK: [&str; 8] = [
 ];
 
 fn run(args: &[&str]) -> Output {
-    match Command::new(BIN).args(args).output() {
+    match Command::new(BIN)
+        .env("CRAWLGAIT_CACHE_DIR", CACHE)
+        .args(args)
+        .output()
+    {
         Ok(output) => output,
         Err(e) => panic!("could not run {BIN}: {e}"),
     }
@@ -256,6 +262,7 @@ fn robot_files_are_recorded_by_absolute_path_and_repeat_from_elsewhere() {
     let mut args = vec!["run", "--config", s(&config), "--out", s(&first)];
     args.extend_from_slice(&QUICK);
     let output = Command::new(BIN)
+        .env("CRAWLGAIT_CACHE_DIR", CACHE)
         .args(&args)
         .current_dir(&crates)
         .output()

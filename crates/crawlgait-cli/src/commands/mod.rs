@@ -5,6 +5,7 @@ mod bench;
 pub mod gait;
 mod optimize;
 mod pose;
+mod pose_batch;
 mod robot;
 mod run;
 pub mod setup;
@@ -16,7 +17,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use crawlgait_core::Error;
 use crawlgait_core::error::ensure_finite;
-use crawlgait_core::kinematics::crawl_model::{CrawlModel, ElbowDistance};
+use crawlgait_core::kinematics::crawl_model::{BodyClearance, CrawlModel, ElbowDistance};
 use crawlgait_core::kinematics::profile::RobotProfile;
 use crawlgait_core::model::RobotModel;
 use crawlgait_core::model::nao::EMBEDDED_ROBOTS;
@@ -57,55 +58,78 @@ pub struct LoadedCrawlModel {
 }
 
 impl LoadedCrawlModel {
+    /// The body's clearance over the default elbow distance's grid (`None` when the distance was
+    /// given), from the on-disk cache or computed (see [`crate::elbow_distance_cache`]).
+    pub fn body_clearance(&self) -> Result<Option<BodyClearance>> {
+        if self.reachable_elbow_distance.is_none() {
+            return Ok(None);
+        }
+        crate::elbow_distance_cache::body_clearance(&self.model)
+    }
+
     /// Where the default elbow distance came from, in words (empty when it was given): the joint
     /// interval, and the body clearance over the grid it was chosen for.
     pub fn elbow_distance_note(&self) -> String {
-        let (Some((lo, hi)), Some(c)) = (
+        let (Some((lo, hi)), Some((choice, _))) = (
             self.reachable_elbow_distance,
             &self.model.elbow_distance_choice,
         ) else {
             return String::new();
         };
-        let pose = c.lowest_pose.map(crawlgait_core::units::rad_to_deg);
-        match c.body_interval {
-            Some((a, b)) => format!(
+        if let Some((a, b)) = choice.body_interval {
+            return format!(
                 "middle of [{a:.4}, {b:.4}] m, where every collision shape of every grid pose \
                  clears the floor"
-            ),
-            None => format!(
-                "middle of [{lo:.4}, {hi:.4}] m, where every grid pose closes with its joints \
-                 above the floor; no d_e keeps every collision shape out of the floor: here {} of \
-                 the grid poses have one in it, the worst {:.1} mm deep at ({:.1}, {:.1}, {:.1}) \
-                 deg; the least deep worst pose, {:.1} mm, is at d_e {:.4} m",
-                c.poses_in_floor,
-                -c.clearance * 1e3,
-                pose[0],
-                pose[1],
-                pose[2],
-                -c.max_clearance.1 * 1e3,
-                c.max_clearance.0
-            ),
+            );
+        }
+        let joints = format!(
+            "middle of [{lo:.4}, {hi:.4}] m, where every grid pose closes with its joints above \
+             the floor; no d_e keeps every collision shape out of the floor"
+        );
+        match self.body_clearance() {
+            Ok(Some(c)) => {
+                let pose = c.lowest_pose.map(crawlgait_core::units::rad_to_deg);
+                format!(
+                    "{joints}: here {} of the grid poses have one in it, the worst {:.1} mm deep \
+                     at ({:.1}, {:.1}, {:.1}) deg; the least deep worst pose, {:.1} mm, is at d_e \
+                     {:.4} m",
+                    c.poses_in_floor,
+                    -c.clearance * 1e3,
+                    pose[0],
+                    pose[1],
+                    pose[2],
+                    -c.max_clearance.1 * 1e3,
+                    c.max_clearance.0
+                )
+            }
+            Ok(None) => joints,
+            Err(e) => format!("{joints} (its clearance: {e:#})"),
         }
     }
 
-    /// The elbow-distance choice as JSON (null when the distance was given).
-    pub fn elbow_distance_choice_json(&self) -> serde_json::Value {
-        match (
+    /// The elbow-distance choice as JSON (null when the distance was given), with the body's
+    /// clearance when `with_clearance`.
+    pub fn elbow_distance_choice_json(&self, with_clearance: bool) -> Result<serde_json::Value> {
+        let (Some(_), Some((c, _))) = (
             self.reachable_elbow_distance,
             &self.model.elbow_distance_choice,
-        ) {
-            (Some(_), Some(c)) => serde_json::json!({
-                "joint_interval_m": [c.joint_interval.0, c.joint_interval.1],
-                "body_interval_m": c.body_interval.map(|(a, b)| [a, b]),
-                "elbow_distance_m": c.elbow_distance,
-                "lowest_body_point_m": c.clearance,
-                "lowest_pose_deg": c.lowest_pose.map(crawlgait_core::units::rad_to_deg),
-                "poses_in_floor": c.poses_in_floor,
-                "max_clearance_elbow_distance_m": c.max_clearance.0,
-                "max_clearance_lowest_body_point_m": c.max_clearance.1,
-            }),
-            _ => serde_json::Value::Null,
+        ) else {
+            return Ok(serde_json::Value::Null);
+        };
+        let mut value = serde_json::json!({
+            "joint_interval_m": [c.joint_interval.0, c.joint_interval.1],
+            "body_interval_m": c.body_interval.map(|(a, b)| [a, b]),
+            "elbow_distance_m": c.elbow_distance,
+        });
+        if let (true, Some(b)) = (with_clearance, self.body_clearance()?) {
+            value["lowest_body_point_m"] = b.clearance.into();
+            value["lowest_pose_deg"] =
+                serde_json::json!(b.lowest_pose.map(crawlgait_core::units::rad_to_deg));
+            value["poses_in_floor"] = b.poses_in_floor.into();
+            value["max_clearance_elbow_distance_m"] = b.max_clearance.0.into();
+            value["max_clearance_lowest_body_point_m"] = b.max_clearance.1.into();
         }
+        Ok(value)
     }
 
     /// The toe-to-elbow distance d_e in use (m).
@@ -121,7 +145,7 @@ fn is_embedded_robot(spec: &str) -> bool {
 }
 
 /// Checks --elbow-distance before any work: finite and positive (metres).
-fn validate_elbow_distance(elbow_distance: Option<f64>) -> Result<()> {
+pub(crate) fn validate_elbow_distance(elbow_distance: Option<f64>) -> Result<()> {
     if let Some(d) = elbow_distance {
         ensure_finite("--elbow-distance", d)?;
         if d <= 0.0 {
@@ -136,8 +160,8 @@ fn validate_elbow_distance(elbow_distance: Option<f64>) -> Result<()> {
     Ok(())
 }
 
-/// Builds the crawl model from --robot, --profile and --elbow-distance. The embedded Nao with
-/// its embedded profile and the default elbow distance is shared (computed once per process).
+/// Builds the crawl model from --robot, --profile and --elbow-distance; the default elbow
+/// distance comes from the on-disk cache when it holds it ([`crate::elbow_distance_cache`]).
 /// A robot given as a URDF path needs an explicit --profile.
 pub fn load_crawl_model(choice: &CrawlModelChoice) -> Result<LoadedCrawlModel> {
     validate_elbow_distance(choice.elbow_distance)?;
@@ -155,19 +179,16 @@ pub fn load_crawl_model(choice: &CrawlModelChoice) -> Result<LoadedCrawlModel> {
             );
         }
     };
-    let distance = choice
-        .elbow_distance
-        .map_or_else(ElbowDistance::table1, ElbowDistance::Given);
-    let (model, reachable_elbow_distance) = if embedded
-        && profile_spec.eq_ignore_ascii_case("nao")
-        && choice.elbow_distance.is_none()
-    {
-        CrawlModel::nao()
+    let robot = load_robot(&robot_spec)?;
+    let profile = if embedded && profile_spec.eq_ignore_ascii_case("nao") {
+        RobotProfile::nao()
     } else {
-        let robot = load_robot(&robot_spec)?;
-        let profile = RobotProfile::load(&profile_spec)
-            .with_context(|| format!("loading profile {profile_spec:?}"))?;
-        CrawlModel::new(robot, profile, distance)
+        RobotProfile::load(&profile_spec)
+            .with_context(|| format!("loading profile {profile_spec:?}"))?
+    };
+    let (model, reachable_elbow_distance) = match choice.elbow_distance {
+        Some(d) => CrawlModel::new(robot, profile, ElbowDistance::Given(d)),
+        None => crate::elbow_distance_cache::default_model(robot, profile, ElbowDistance::table1()),
     }
     .with_context(|| {
         format!("setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl")

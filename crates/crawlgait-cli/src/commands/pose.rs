@@ -4,6 +4,7 @@ use std::fmt::Write;
 
 use anyhow::{Context, Result};
 use crawlgait_core::kinematics::closed_chain::CLOSED_CHAIN_POINT_NAMES;
+use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::kinematics::crawl_pose::{ContactPoint, CrawlPose, closed_chain_pose};
 use crawlgait_core::units::rad_to_deg;
 use serde_json::{Value, json};
@@ -17,7 +18,10 @@ const TOE_X: f64 = 0.0;
 
 /// Runs the command.
 pub fn run(args: &PoseArgs) -> Result<()> {
-    let parameters = super::pose_parameters(&args.angles)?;
+    let Some(angles) = args.angles() else {
+        return super::pose_batch::run(args);
+    };
+    let parameters = super::pose_parameters(&angles)?;
     let loaded = super::load_crawl_model(&args.model)?;
     let pose = closed_chain_pose(
         &loaded.model,
@@ -28,9 +32,9 @@ pub fn run(args: &PoseArgs) -> Result<()> {
     .with_context(|| {
         format!(
             "posing theta3 = {} deg, theta4 = {} deg, alpha = {} deg with d_e = {:.6} m",
-            args.angles.theta3_deg,
-            args.angles.theta4_deg,
-            args.angles.alpha_deg,
+            angles.theta3_deg,
+            angles.theta4_deg,
+            angles.alpha_deg,
             loaded.elbow_distance()
         )
     })?;
@@ -38,7 +42,7 @@ pub fn run(args: &PoseArgs) -> Result<()> {
         super::write_file(path, side_view_svg(&side_view(&loaded, &pose)).as_bytes())?;
     }
     let text = if args.output.json {
-        serde_json::to_string_pretty(&pose_json(&loaded, &pose))? + "\n"
+        serde_json::to_string_pretty(&pose_json(&loaded, &pose)?)? + "\n"
     } else {
         pose_text(&loaded, &pose)
     };
@@ -46,9 +50,8 @@ pub fn run(args: &PoseArgs) -> Result<()> {
 }
 
 /// `toe` or `forearm`.
-fn contact_kind(loaded: &LoadedCrawlModel, contact: &ContactPoint) -> &'static str {
-    if loaded
-        .model
+fn contact_kind(model: &CrawlModel, contact: &ContactPoint) -> &'static str {
+    if model
         .frames
         .toes
         .iter()
@@ -61,21 +64,41 @@ fn contact_kind(loaded: &LoadedCrawlModel, contact: &ContactPoint) -> &'static s
 }
 
 /// The URDF link whose frame `local` is given in.
-fn link_name<'a>(loaded: &'a LoadedCrawlModel, contact: &ContactPoint) -> &'a str {
-    &loaded.model.robot.frame(contact.frame).name
+fn link_name<'a>(model: &'a CrawlModel, contact: &ContactPoint) -> &'a str {
+    &model.robot.frame(contact.frame).name
 }
 
 /// The moving body the contact is welded to.
-fn body_name<'a>(loaded: &'a LoadedCrawlModel, contact: &ContactPoint) -> &'a str {
-    &loaded.model.robot.bodies()[contact.body].name
+fn body_name<'a>(model: &'a CrawlModel, contact: &ContactPoint) -> &'a str {
+    &model.robot.bodies()[contact.body].name
 }
 
 fn xyz(p: &nalgebra::Point3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
 }
 
-fn pose_json(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> Value {
-    let model = &loaded.model;
+fn pose_json(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> Result<Value> {
+    let mut value = json!({
+        "robot": {
+            "spec": loaded.robot_spec,
+            "name": loaded.model.robot.name(),
+            "source": loaded.model.robot.source(),
+        },
+        "profile": {"spec": loaded.profile_spec, "name": loaded.model.profile.name},
+        "reachable_elbow_distance_m": loaded.reachable_elbow_distance.map(|(lo, hi)| [lo, hi]),
+        "elbow_distance_choice": loaded.elbow_distance_choice_json(true)?,
+    });
+    if let (Value::Object(head), Value::Object(body)) =
+        (&mut value, pose_fields(&loaded.model, pose))
+    {
+        head.extend(body);
+    }
+    Ok(value)
+}
+
+/// The pose's own fields (the elbow distance, planar chain, joints, base, contacts, heights,
+/// limit violations) of `crawlgait pose --json`, also one line of `--batch`.
+pub fn pose_fields(model: &CrawlModel, pose: &CrawlPose) -> Value {
     let robot = &model.robot;
     let joints: serde_json::Map<String, Value> = robot
         .joints()
@@ -101,20 +124,16 @@ fn pose_json(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> Value {
         .map(|c| {
             json!({
                 "name": c.name,
-                "kind": contact_kind(loaded, c),
-                "link": link_name(loaded, c),
-                "body": body_name(loaded, c),
+                "kind": contact_kind(model, c),
+                "link": link_name(model, c),
+                "body": body_name(model, c),
                 "local_m": xyz(&c.local),
                 "world_m": xyz(&c.world),
             })
         })
         .collect();
     json!({
-        "robot": {"spec": loaded.robot_spec, "name": robot.name(), "source": robot.source()},
-        "profile": {"spec": loaded.profile_spec, "name": model.profile.name},
-        "elbow_distance_m": loaded.elbow_distance(),
-        "reachable_elbow_distance_m": loaded.reachable_elbow_distance.map(|(lo, hi)| [lo, hi]),
-        "elbow_distance_choice": loaded.elbow_distance_choice_json(),
+        "elbow_distance_m": model.chain.elbow_distance,
         "planar": planar,
         "joints": joints,
         "base": {
@@ -201,8 +220,8 @@ fn pose_text(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> String {
             s,
             "{:<18} {:<8} {:<16} {:>30} {:>30}",
             c.name,
-            contact_kind(loaded, c),
-            body_name(loaded, c),
+            contact_kind(model, c),
+            body_name(model, c),
             triple(&c.local),
             triple(&c.world)
         );
