@@ -13,9 +13,10 @@ use crawlgait_core::gait::design::{
 };
 use crawlgait_core::gait::spline::{Code9, GaitParameterization, Parameterization, Seed12};
 use crawlgait_core::kinematics::center_of_mass::center_of_mass;
-use crawlgait_core::kinematics::crawl_model::CrawlModel;
+use crawlgait_core::kinematics::crawl_model::{CrawlModel, ElbowDistance};
 use crawlgait_core::kinematics::crawl_pose::closed_chain_configuration;
 use crawlgait_core::kinematics::forward::forward_kinematics;
+use crawlgait_core::kinematics::profile::RobotProfile;
 use crawlgait_core::optimize::{
     CmaesSettings, Evaluation, Problem, evaluate_population, with_team,
 };
@@ -63,6 +64,22 @@ pub fn run(args: &BenchCommand) -> Result<()> {
         rayon::current_num_threads()
     );
     let (model, _) = CrawlModel::nao()?;
+    show(
+        "default elbow distance over Table 1 (corners, checks)",
+        per_call(r, 1, || {
+            let _ = black_box(CrawlModel::new(
+                crawlgait_core::model::nao(),
+                RobotProfile::nao(),
+                ElbowDistance::table1(),
+            ));
+        }),
+    );
+    show(
+        "its body clearance over the grid (full search)",
+        per_call(1, 1, || {
+            let _ = black_box(model.body_clearance());
+        }),
+    );
     let robot = &model.robot;
     let mut ws = model.workspace();
     let mut q = vec![0.0; robot.nq()];
