@@ -23,7 +23,8 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// The embedded Nao's joints, all at zero but the elbow rolls (whose range excludes zero).
+/// The embedded Nao's joints, all at zero but the elbow rolls (whose range excludes zero) and
+/// the shoulder pitches (arms stretched above the head: lying face down, along the floor).
 fn names_and_pose() -> (Vec<&'static str>, Vec<f64>) {
     let names = vec![
         "HeadYaw",
@@ -58,6 +59,7 @@ fn names_and_pose() -> (Vec<&'static str>, Vec<f64>) {
         .map(|n| match *n {
             "LElbowRoll" => -0.5,
             "RElbowRoll" => 0.5,
+            "LShoulderPitch" | "RShoulderPitch" => -1.5,
             _ => 0.0,
         })
         .collect();
@@ -214,7 +216,7 @@ fn a_bad_motion_file_is_refused_naming_file_field_and_value() {
 
     let good = write(&dir, "good.json", &motion(&names, &rows(&pose, 3), &times));
     fails_naming(
-        &["simulate", "--motion", &s(&good), "--friction", "-1"],
+        &["simulate", "--motion", &s(&good), "--friction=-1"],
         &["friction", "-1"],
     );
     fails_naming(

@@ -46,7 +46,19 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
 
 /// The flags of `run` that have no key: where the settings come from and where outputs go.
 #[cfg(test)]
-pub const FLAGS_WITHOUT_KEY: &[&str] = &["config", "out"];
+///
+/// The physics check's flags have no key yet: `sim.json` records every physics setting used
+/// (`runs[].settings`), but `settings.toml` does not, so a repeated run takes them again from
+/// the command line.
+pub const FLAGS_WITHOUT_KEY: &[&str] = &[
+    "config",
+    "out",
+    "no-simulate",
+    "sim-cycles",
+    "sim-friction",
+    "effort-scale",
+    "time-step",
+];
 
 /// Parses `JOINT=W,JOINT=W`.
 pub fn parse_weights(flag: &str, spec: &str) -> Result<BTreeMap<String, f64>> {
