@@ -30,6 +30,9 @@ pub enum Command {
     Bench(BenchCommand),
     /// The whole crawl cycle from a gait file, checked frame by frame and exported.
     Gait(GaitCommand),
+    /// How far claimed joint torques at one pose are from every statically consistent torque
+    /// vector (gravity balanced by contact forces within their friction cones).
+    Statics(StaticsArgs),
 }
 
 /// Grid and statics settings of the torque table.
@@ -328,6 +331,27 @@ pub struct PoseArgs {
     /// Write a side view of the pose (SVG) to this file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Output format and file.
+    #[command(flatten)]
+    pub output: OutputChoice,
+}
+
+/// `crawlgait statics`.
+#[derive(Debug, Args)]
+pub struct StaticsArgs {
+    /// The pose.
+    #[command(flatten)]
+    pub angles: PoseAnglesDeg,
+    /// The crawl model.
+    #[command(flatten)]
+    pub model: CrawlModelChoice,
+    /// Claimed motor torques `JOINT=NM,JOINT=NM` (e.g. `RKneePitch=0.8,RHipPitch=-0.3`); without
+    /// it, only our minimum-effort statics of the pose are printed.
+    #[arg(long, value_name = "JOINT=NM,...", allow_hyphen_values = true)]
+    pub torques: Option<String>,
+    /// Friction coefficient of every contact (default 0.5).
+    #[arg(long, allow_negative_numbers = true)]
+    pub friction: Option<f64>,
     /// Output format and file.
     #[command(flatten)]
     pub output: OutputChoice,

@@ -8,6 +8,7 @@ mod pose;
 mod robot;
 mod run;
 pub mod setup;
+mod statics;
 mod table;
 
 use std::path::Path;
@@ -34,6 +35,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Pose(args) => pose::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Gait(args) => gait::run(&args),
+        Command::Statics(args) => statics::run(&args),
     }
 }
 

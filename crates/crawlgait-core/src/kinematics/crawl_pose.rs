@@ -69,6 +69,20 @@ pub fn closed_chain_configuration(
 ) -> Result<(ClosedChainPose, IsometryMatrix3<f64>)> {
     let [theta3, theta4, alpha] = parameters;
     let planar = model.chain.solve(theta3, theta4, alpha)?;
+    let base = configuration_of_planar(model, workspace, &planar, toe_x, q)?;
+    Ok((planar, base))
+}
+
+/// As [`closed_chain_configuration`] for a planar pose already solved (or built from joint
+/// angles, whose elbow may then lie at another distance than the model's `d_e`): fills `q` and
+/// returns the root placement.
+pub fn configuration_of_planar(
+    model: &CrawlModel,
+    workspace: &mut Workspace,
+    planar: &ClosedChainPose,
+    toe_x: f64,
+    q: &mut [f64],
+) -> Result<IsometryMatrix3<f64>> {
     let theta = planar.theta;
     q.copy_from_slice(&model.template);
     for i in 0..4 {
@@ -93,7 +107,7 @@ pub fn closed_chain_configuration(
     level_hands(model, workspace, &base, q);
     model.robot.enforce_mimic(q);
     forward_kinematics(&model.robot, workspace, &base, q);
-    Ok((planar, base))
+    Ok(base)
 }
 
 /// The closed form for a Nao-like arm: the shoulder roll puts the elbow at the lateral offset

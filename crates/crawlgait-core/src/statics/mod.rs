@@ -1,6 +1,7 @@
 //! Statics: gravity torques, contact-force distribution, and the pseudo-static torque table.
 
 pub mod compare;
+pub mod consistency;
 pub mod gravity;
 pub mod grid;
 pub mod interpolate;

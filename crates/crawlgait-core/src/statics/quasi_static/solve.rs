@@ -42,7 +42,9 @@ pub fn solve_quasi_static_into(
     scratch: &mut StaticsScratch,
     out: &mut StaticsSolution,
 ) -> Result<()> {
-    solve_with(model, workspace, contacts, settings, scratch, out, None)
+    solve_with(
+        model, workspace, contacts, settings, scratch, out, None, None,
+    )
 }
 
 /// As [`solve_quasi_static_into`], starting the working-set method from `warm` (the working set
@@ -70,9 +72,46 @@ pub fn solve_quasi_static_warm(
         scratch,
         out,
         Some(warm),
+        None,
     )
 }
 
+/// As [`solve_quasi_static_warm`] (with `warm` optional), but minimising the weighted distance
+/// `sum_m w_m (u_m - target_m)^2` of the motor torques `u` to `target` (`nq` motor torques, N m,
+/// a follower's entry unused) instead of `sum_m w_m u_m^2`: the same problem with `c` shifted
+/// by `sqrt(W) target`, so every path (closed form, working set, certificate, Clarabel) applies.
+/// `out.objective` stays `sum w u^2` of the answer; the distance is the caller's to compute.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_toward_target(
+    model: &RobotModel,
+    workspace: &Workspace,
+    contacts: &[Contact],
+    settings: &StaticsSettings,
+    scratch: &mut StaticsScratch,
+    out: &mut StaticsSolution,
+    warm: Option<&mut WarmStart>,
+    target: &[f64],
+) -> Result<()> {
+    if target.len() != model.nq() {
+        return Err(Error::Dimension {
+            what: format!("target motor torques of {}", model.name()),
+            expected: model.nq(),
+            actual: target.len(),
+        });
+    }
+    solve_with(
+        model,
+        workspace,
+        contacts,
+        settings,
+        scratch,
+        out,
+        warm,
+        Some(target),
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
 fn solve_with(
     model: &RobotModel,
     workspace: &Workspace,
@@ -81,6 +120,7 @@ fn solve_with(
     scratch: &mut StaticsScratch,
     out: &mut StaticsSolution,
     mut warm: Option<&mut WarmStart>,
+    target: Option<&[f64]>,
 ) -> Result<()> {
     settings.validate(model)?;
     check_contacts(model, contacts)?;
@@ -109,6 +149,11 @@ fn solve_with(
         &settings.joint_weights,
         scratch,
     );
+    if let Some(target) = target {
+        for (j, (c, t)) in scratch.weighted_gravity.iter_mut().zip(target).enumerate() {
+            *c -= settings.joint_weights[j].sqrt() * t;
+        }
+    }
     let weight = workspace.subtree_masses[0] * settings.gravity.norm();
     let tolerance = CONE_TOLERANCE_RELATIVE * weight.max(f64::MIN_POSITIVE);
     let mu = settings.friction_coefficient;
