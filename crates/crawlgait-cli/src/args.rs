@@ -68,7 +68,10 @@ pub struct TableCommand {
     /// Output file: `.csv` (for people) or `.bin` (compact, loads back bit-exactly).
     #[arg(long, default_value = "crawlgait-table.csv")]
     pub out: PathBuf,
-    /// Compare two tables (ours or the thesis's V-REP format) instead of building one.
+    /// Compare two tables (ours or the thesis's V-REP format) instead of building one: B's
+    /// torques by their distance to the statically consistent set at B's own poses under each
+    /// sign convention (with --robot, --friction as for building), then value by value, then
+    /// each table's optimum on the other's.
     #[arg(long, num_args = 2, value_names = ["A", "B"])]
     pub compare: Option<Vec<PathBuf>>,
 }

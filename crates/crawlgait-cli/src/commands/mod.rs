@@ -10,6 +10,7 @@ mod run;
 pub mod setup;
 mod statics;
 mod table;
+mod table_compare;
 
 use std::path::Path;
 use std::sync::Arc;

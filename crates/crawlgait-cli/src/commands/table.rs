@@ -3,7 +3,6 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use crawlgait_core::statics::compare::compare_tables;
 use crawlgait_core::statics::table::{PoseStatus, TorqueTable};
 
 use super::setup;
@@ -12,7 +11,7 @@ use crate::args::TableCommand;
 /// Runs the command.
 pub fn run(args: &TableCommand) -> Result<()> {
     if let Some(files) = &args.compare {
-        return compare(&files[0], &files[1]);
+        return super::table_compare::compare(args, &files[0], &files[1]);
     }
     let (model, interval) = setup::crawl_model(&args.model)?;
     let started = Instant::now();
@@ -60,35 +59,4 @@ pub fn write(table: &TorqueTable, path: &std::path::Path) -> Result<()> {
         table.write_csv(path)
     }
     .with_context(|| format!("writing {path:?}"))
-}
-
-fn compare(a: &std::path::Path, b: &std::path::Path) -> Result<()> {
-    let ta = TorqueTable::load(a).with_context(|| format!("loading {a:?}"))?;
-    let tb = TorqueTable::load(b).with_context(|| format!("loading {b:?}"))?;
-    let rows = compare_tables(&ta, &tb).with_context(|| format!("comparing {a:?} with {b:?}"))?;
-    println!(
-        "A = {} ({})\nB = {} ({})",
-        a.display(),
-        ta.source,
-        b.display(),
-        tb.source
-    );
-    println!(
-        "{:<16} {:>7} {:>12} {:>13} {:>11} {:>11} {:>11}",
-        "joint", "points", "correlation", "median_A/B", "rms_diff_nm", "mean_A_nm", "mean_B_nm"
-    );
-    let opt = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
-    for r in rows {
-        println!(
-            "{:<16} {:>7} {:>12} {:>13} {:>11.4} {:>11.4} {:>11.4}",
-            r.name,
-            r.points,
-            opt(r.correlation),
-            opt(r.median_ratio),
-            r.rms_difference_nm,
-            r.mean_a_nm,
-            r.mean_b_nm
-        );
-    }
-    Ok(())
 }
