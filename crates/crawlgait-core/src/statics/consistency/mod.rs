@@ -48,6 +48,12 @@ use super::quasi_static::{
 use crate::model::{RobotModel, Workspace};
 use crate::{Error, Result};
 
+/// The working set's answer is accepted when the weighted torques are provably within this
+/// (N m, times `max(1, sqrt(d^2))`) of the exact nearest ones: the size of the Tikhonov term's
+/// bias (about 1e-5 N m). The quasi-static table's 5e-7 sent 45 % of consistent claims to
+/// Clarabel (7 % with this), whose answer takes ten times longer for the same precision.
+pub const CERTIFICATE_TOLERANCE_NM: f64 = 1e-5;
+
 /// One claimed motor torque.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TorqueClaim {
@@ -230,6 +236,7 @@ pub fn torque_consistency_with(
         &mut scratch.solution,
         warm,
         &scratch.target,
+        CERTIFICATE_TOLERANCE_NM,
     );
     scratch.settings = Some(weighted);
     outcome?;

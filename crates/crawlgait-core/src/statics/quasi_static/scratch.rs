@@ -43,6 +43,9 @@ pub struct StaticsScratch {
     pub(crate) regularization: f64,
     /// Joint torques before folding, nq.
     pub(crate) torques: DVector<f64>,
+    /// The certificate's tolerance for this solve ([`super::sliding::CERTIFICATE_TOLERANCE_RELATIVE`]
+    /// unless a caller asks for another, see `solve_toward_target`).
+    pub(crate) certificate_tolerance: f64,
     /// The working-set method's problem buffers (filled per pose).
     pub(crate) problem: Problem,
 }
@@ -70,6 +73,7 @@ impl StaticsScratch {
             forces: DVector::zeros(m),
             regularization: 0.0,
             torques: DVector::zeros(nq),
+            certificate_tolerance: super::sliding::CERTIFICATE_TOLERANCE_RELATIVE,
             problem: Problem::default(),
         }
     }

@@ -228,7 +228,7 @@ fn iterate(
         let (gap, readings) = certificate(problem, &columns, &reduced, states, directions, &f);
         let certified = gap.is_finite()
             && (2.0 * gap.max(0.0)).sqrt()
-                <= CERTIFICATE_TOLERANCE_RELATIVE * objective.max(1.0).sqrt();
+                <= scratch.certificate_tolerance * objective.max(1.0).sqrt();
         if certified && primal_feasible(problem, contacts, &f, tolerance, scratch) {
             scratch.forces.as_mut_slice().copy_from_slice(&f);
             return Some(*solves);

@@ -81,6 +81,10 @@ pub fn solve_quasi_static_warm(
 /// a follower's entry unused) instead of `sum_m w_m u_m^2`: the same problem with `c` shifted
 /// by `sqrt(W) target`, so every path (closed form, working set, certificate, Clarabel) applies.
 /// `out.objective` stays `sum w u^2` of the answer; the distance is the caller's to compute.
+/// The working set's answer is accepted when its weighted torques are provably within
+/// `certificate_tolerance` (N m, times `max(1, sqrt(objective))`) of the exact optimum's: near a
+/// consistent claim the objective is near zero, and the default 5e-7 N m absolute is below what
+/// the duality gap resolves there, which sends many poses to Clarabel.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_toward_target(
     model: &RobotModel,
@@ -91,6 +95,7 @@ pub(crate) fn solve_toward_target(
     out: &mut StaticsSolution,
     warm: Option<&mut WarmStart>,
     target: &[f64],
+    certificate_tolerance: f64,
 ) -> Result<()> {
     if target.len() != model.nq() {
         return Err(Error::Dimension {
@@ -99,7 +104,9 @@ pub(crate) fn solve_toward_target(
             actual: target.len(),
         });
     }
-    solve_with(
+    scratch.fit(model, contacts.len());
+    scratch.certificate_tolerance = certificate_tolerance;
+    let outcome = solve_with(
         model,
         workspace,
         contacts,
@@ -108,7 +115,9 @@ pub(crate) fn solve_toward_target(
         out,
         warm,
         Some(target),
-    )
+    );
+    scratch.certificate_tolerance = super::sliding::CERTIFICATE_TOLERANCE_RELATIVE;
+    outcome
 }
 
 #[allow(clippy::too_many_arguments)]
