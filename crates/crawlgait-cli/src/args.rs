@@ -32,6 +32,9 @@ pub enum Command {
     Gait(GaitCommand),
     /// Play a motion file on the robot in the physics engine and measure it.
     Simulate(SimulateCommand),
+    /// How far claimed joint torques at one pose are from every statically consistent torque
+    /// vector (gravity balanced by contact forces within their friction cones).
+    Statics(StaticsArgs),
 }
 
 /// The physics settings a user may change (the rest are in `crawlgait_sim::SimSettings`, with
@@ -107,7 +110,10 @@ pub struct TableCommand {
     /// Output file: `.csv` (for people) or `.bin` (compact, loads back bit-exactly).
     #[arg(long, default_value = "crawlgait-table.csv")]
     pub out: PathBuf,
-    /// Compare two tables (ours or the thesis's V-REP format) instead of building one.
+    /// Compare two tables (ours or the thesis's V-REP format) instead of building one: B's
+    /// torques by their distance to the statically consistent set at B's own poses under each
+    /// sign convention (with --robot, --friction as for building), then value by value, then
+    /// each table's optimum on the other's.
     #[arg(long, num_args = 2, value_names = ["A", "B"])]
     pub compare: Option<Vec<PathBuf>>,
 }
@@ -423,6 +429,44 @@ impl PoseArgs {
             alpha_deg: self.alpha_deg?,
         })
     }
+}
+
+impl StaticsArgs {
+    /// The pose's angles.
+    pub fn angles(&self) -> PoseAnglesDeg {
+        PoseAnglesDeg {
+            theta3_deg: self.theta3_deg,
+            theta4_deg: self.theta4_deg,
+            alpha_deg: self.alpha_deg,
+        }
+    }
+}
+
+/// `crawlgait statics`.
+#[derive(Debug, Args)]
+pub struct StaticsArgs {
+    /// Knee planar angle theta3 in degrees, in [-180, 180].
+    #[arg(long = "theta3", value_name = "DEG", allow_negative_numbers = true)]
+    pub theta3_deg: f64,
+    /// Hip planar angle theta4 in degrees, in [-180, 180].
+    #[arg(long = "theta4", value_name = "DEG", allow_negative_numbers = true)]
+    pub theta4_deg: f64,
+    /// Humerus angle below the floor alpha in degrees, in [-180, 0).
+    #[arg(long = "alpha", value_name = "DEG", allow_negative_numbers = true)]
+    pub alpha_deg: f64,
+    /// The crawl model.
+    #[command(flatten)]
+    pub model: CrawlModelChoice,
+    /// Claimed motor torques `JOINT=NM,JOINT=NM` (e.g. `RKneePitch=0.8,RHipPitch=-0.3`); without
+    /// it, only our minimum-effort statics of the pose are printed.
+    #[arg(long, value_name = "JOINT=NM,...", allow_hyphen_values = true)]
+    pub torques: Option<String>,
+    /// Friction coefficient of every contact (default 0.5).
+    #[arg(long, allow_negative_numbers = true)]
+    pub friction: Option<f64>,
+    /// Output format and file.
+    #[command(flatten)]
+    pub output: OutputChoice,
 }
 
 /// `crawlgait bench`.

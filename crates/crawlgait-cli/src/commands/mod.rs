@@ -10,7 +10,9 @@ mod robot;
 mod run;
 pub mod setup;
 pub mod simulate;
+mod statics;
 mod table;
+mod table_compare;
 
 use std::path::Path;
 use std::sync::Arc;
@@ -37,6 +39,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench::run(&args),
         Command::Gait(args) => gait::run(&args),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Statics(args) => statics::run(&args),
     }
 }
 

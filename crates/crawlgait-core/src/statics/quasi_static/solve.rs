@@ -43,7 +43,7 @@ pub fn solve_quasi_static_into(
     out: &mut StaticsSolution,
 ) -> Result<()> {
     solve_with(
-        model, workspace, contacts, settings, None, scratch, out, None,
+        model, workspace, contacts, settings, None, scratch, out, None, None,
     )
 }
 
@@ -80,6 +80,7 @@ pub fn solve_loaded_into(
         scratch,
         out,
         None,
+        None,
     )
 }
 
@@ -109,7 +110,53 @@ pub fn solve_quasi_static_warm(
         scratch,
         out,
         Some(warm),
+        None,
     )
+}
+
+/// As [`solve_quasi_static_warm`] (with `warm` optional), but minimising the weighted distance
+/// `sum_m w_m (u_m - target_m)^2` of the motor torques `u` to `target` (`nq` motor torques, N m,
+/// a follower's entry unused) instead of `sum_m w_m u_m^2`: the same problem with `c` shifted
+/// by `sqrt(W) target`, so every path (closed form, working set, certificate, Clarabel) applies.
+/// `out.objective` stays `sum w u^2` of the answer; the distance is the caller's to compute.
+/// The working set's answer is accepted when its weighted torques are provably within
+/// `certificate_tolerance` (N m, times `max(1, sqrt(objective))`) of the exact optimum's: near a
+/// consistent claim the objective is near zero, and the default 5e-7 N m absolute is below what
+/// the duality gap resolves there, which sends many poses to Clarabel.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_toward_target(
+    model: &RobotModel,
+    workspace: &Workspace,
+    contacts: &[Contact],
+    settings: &StaticsSettings,
+    scratch: &mut StaticsScratch,
+    out: &mut StaticsSolution,
+    warm: Option<&mut WarmStart>,
+    target: &[f64],
+    certificate_tolerance: f64,
+) -> Result<()> {
+    if target.len() != model.nq() {
+        return Err(Error::Dimension {
+            what: format!("target motor torques of {}", model.name()),
+            expected: model.nq(),
+            actual: target.len(),
+        });
+    }
+    scratch.fit(model, contacts.len());
+    scratch.certificate_tolerance = certificate_tolerance;
+    let outcome = solve_with(
+        model,
+        workspace,
+        contacts,
+        settings,
+        None,
+        scratch,
+        out,
+        warm,
+        Some(target),
+    );
+    scratch.certificate_tolerance = super::sliding::CERTIFICATE_TOLERANCE_RELATIVE;
+    outcome
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -122,6 +169,7 @@ fn solve_with(
     scratch: &mut StaticsScratch,
     out: &mut StaticsSolution,
     mut warm: Option<&mut WarmStart>,
+    target: Option<&[f64]>,
 ) -> Result<()> {
     settings.validate(model)?;
     check_contacts(model, contacts)?;
@@ -151,6 +199,11 @@ fn solve_with(
         load,
         scratch,
     );
+    if let Some(target) = target {
+        for (j, (c, t)) in scratch.weighted_gravity.iter_mut().zip(target).enumerate() {
+            *c -= settings.joint_weights[j].sqrt() * t;
+        }
+    }
     let weight = workspace.subtree_masses[0] * settings.gravity.norm();
     let tolerance = CONE_TOLERANCE_RELATIVE * weight.max(f64::MIN_POSITIVE);
     let mu = settings.friction_coefficient;
