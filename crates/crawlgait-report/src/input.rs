@@ -1,0 +1,305 @@
+//! What the report is made from: the run folder's JSON files as typed values, and the data the
+//! caller rebuilds from the robot model.
+//!
+//! The parsers read only the fields the report shows and ignore the rest, so that a file that
+//! gains fields keeps working; a missing or mistyped field is an [`Error::BadFile`] naming the
+//! file and the field.
+
+use std::collections::BTreeMap;
+
+use crawlgait_core::gait::cost::SampledGait;
+use crawlgait_core::gait::cycle::Cycle;
+use crawlgait_core::gait::spline::GaitParameterization;
+use crawlgait_core::kinematics::crawl_model::CrawlModel;
+use crawlgait_core::statics::table::TorqueTable;
+use serde::Deserialize;
+use serde::de::DeserializeOwned;
+
+use crate::{Error, Result};
+
+/// A torque cost with its violations apart (`gait.json`'s `nominal` and `optimized`).
+#[derive(Debug, Clone, Deserialize)]
+pub struct CostEntry {
+    /// The torque cost (N^2 m^2 s).
+    pub torque_cost_n2m2s: f64,
+    /// Seconds during which each indicator is on, by name, with `total_s`.
+    pub violations: BTreeMap<String, f64>,
+    /// Zero violations.
+    pub feasible: bool,
+    /// The constant theta3 of a nominal gait (deg).
+    pub theta3_deg: Option<f64>,
+    /// The constant theta4 of a nominal gait (deg).
+    pub theta4_deg: Option<f64>,
+}
+
+/// The optimizer's run (`gait.json`'s `optimizer`).
+#[derive(Debug, Clone, Deserialize)]
+pub struct OptimizerEntry {
+    /// ga or cmaes.
+    pub name: String,
+    /// The seed.
+    pub seed: u64,
+    /// Generations done.
+    pub generations: u64,
+    /// Evaluations done.
+    pub evaluations: u64,
+    /// Why it stopped.
+    pub termination: String,
+}
+
+/// One generation of the optimizer's history; non-finite numbers are written as null.
+#[derive(Debug, Clone, Deserialize)]
+pub struct GenerationEntry {
+    /// The generation (0 = initial population).
+    pub generation: u64,
+    /// Evaluations so far.
+    pub evaluations: u64,
+    /// The best cost so far.
+    pub best_cost: Option<f64>,
+    /// The mean of the generation's finite costs.
+    pub mean_cost: Option<f64>,
+    /// The median of the generation's finite costs (absent in files of older versions).
+    #[serde(default)]
+    pub median_cost: Option<f64>,
+    /// Which run of a restarting optimizer the generation belongs to (0 when absent).
+    #[serde(default)]
+    pub run: u64,
+}
+
+/// `gait.json`, as `crawlgait optimize --out` and `crawlgait run` write it.
+#[derive(Debug, Clone)]
+pub struct GaitFile {
+    /// Where the torques came from.
+    pub torque_model: String,
+    /// The best feasible nominal gait.
+    pub nominal: CostEntry,
+    /// The optimized gait.
+    pub optimized: CostEntry,
+    /// The optimizer.
+    pub optimizer: OptimizerEntry,
+    /// One record per generation.
+    pub history: Vec<GenerationEntry>,
+    /// The optimized spline parameters.
+    pub parameters: Vec<f64>,
+    /// The spline parameterization.
+    pub parameterization: GaitParameterization,
+    /// The optimized closed-chain phase at the cost's sample times.
+    pub trajectory: SampledGait,
+}
+
+/// One failed check of `checks.json`.
+#[derive(Debug, Clone, Deserialize)]
+pub struct FailedCheck {
+    /// Frame index in the checked motion.
+    pub frame_index: usize,
+    /// Its time (s).
+    pub time_s: f64,
+    /// Its segment.
+    pub segment: String,
+    /// Which check.
+    pub kind: String,
+    /// The joint or point concerned.
+    pub joint_or_point: String,
+    /// The value (unit of the check; null when not finite).
+    pub value: Option<f64>,
+    /// The limit it passed.
+    pub limit: Option<f64>,
+}
+
+/// `checks.json`: the frame-by-frame checks of the exported cycles.
+#[derive(Debug, Clone)]
+pub struct ChecksFile {
+    /// Every failed check.
+    pub violations: Vec<FailedCheck>,
+    /// The smallest static stability margin (m).
+    pub min_stability_margin_m: Option<f64>,
+    /// The profile height: the highest body point over the motion (m).
+    pub max_profile_height_m: f64,
+    /// The lowest body point (m).
+    pub lowest_point_m: f64,
+    /// Frames checked.
+    pub frames_checked: usize,
+}
+
+/// A time series of the torso's planar placement.
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct TorsoPath {
+    /// Times (s).
+    pub times_s: Vec<f64>,
+    /// Forward position (m).
+    pub x_m: Vec<f64>,
+    /// Sideways position (m).
+    pub y_m: Vec<f64>,
+    /// Heading about the vertical (rad).
+    pub heading_rad: Vec<f64>,
+}
+
+/// Simulated joint torques.
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct SimTorques {
+    /// Times (s).
+    pub times_s: Vec<f64>,
+    /// Joint names, the order of each row of `torques_nm`.
+    pub names: Vec<String>,
+    /// One row per time, one torque per name (N m).
+    pub torques_nm: Vec<Vec<f64>>,
+}
+
+/// `sim.json`, the physics simulation of the cycles: every part is optional, and what is
+/// absent is shown as not simulated.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct SimFile {
+    /// The simulated mean forward speed (m/s).
+    pub speed_m_s: Option<f64>,
+    /// The simulated torso path.
+    pub torso: Option<TorsoPath>,
+    /// The simulated joint torques.
+    pub joint_torques: Option<SimTorques>,
+}
+
+fn parse_json(file: &str, text: &str) -> Result<serde_json::Value> {
+    serde_json::from_str(text).map_err(|e| Error::bad_file(file, format!("not JSON: {e}")))
+}
+
+/// The field `name` of the object `value`, read as a `T`; the error names the field.
+fn field<T: DeserializeOwned>(file: &str, value: &serde_json::Value, name: &str) -> Result<T> {
+    let v = value
+        .get(name)
+        .ok_or_else(|| Error::bad_file(file, format!("field '{name}' is missing")))?;
+    serde_json::from_value(v.clone())
+        .map_err(|e| Error::bad_file(file, format!("field '{name}' is malformed: {e}")))
+}
+
+fn check_lengths(
+    file: &str,
+    field: &str,
+    expected: usize,
+    lengths: &[(&str, usize)],
+) -> Result<()> {
+    for (name, len) in lengths {
+        if *len != expected {
+            return Err(Error::bad_file(
+                file,
+                format!("{field}.{name} has {len} values, {field}.times_s {expected}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl GaitFile {
+    /// Parses `gait.json`'s text.
+    pub fn parse(text: &str) -> Result<Self> {
+        const FILE: &str = "gait.json";
+        let v = parse_json(FILE, text)?;
+        let gait = GaitFile {
+            torque_model: field(FILE, &v, "torque_model")?,
+            nominal: field(FILE, &v, "nominal")?,
+            optimized: field(FILE, &v, "optimized")?,
+            optimizer: field(FILE, &v, "optimizer")?,
+            history: field(FILE, &v, "history")?,
+            parameters: field(FILE, &v, "parameters")?,
+            parameterization: field(FILE, &v, "parameterization")?,
+            trajectory: field(FILE, &v, "trajectory")?,
+        };
+        let t = &gait.trajectory;
+        check_lengths(
+            "gait.json",
+            "trajectory",
+            t.times_s.len(),
+            &[
+                ("theta3_rad", t.theta3_rad.len()),
+                ("theta4_rad", t.theta4_rad.len()),
+                ("alpha_rad", t.alpha_rad.len()),
+                ("poses", t.poses.len()),
+            ],
+        )?;
+        if t.times_s.is_empty() {
+            return Err(Error::bad_file("gait.json", "trajectory.times_s is empty"));
+        }
+        Ok(gait)
+    }
+}
+
+impl ChecksFile {
+    /// Parses `checks.json`'s text.
+    pub fn parse(text: &str) -> Result<Self> {
+        const FILE: &str = "checks.json";
+        let v = parse_json(FILE, text)?;
+        Ok(ChecksFile {
+            violations: field(FILE, &v, "violations")?,
+            min_stability_margin_m: field(FILE, &v, "min_stability_margin_m")?,
+            max_profile_height_m: field(FILE, &v, "max_profile_height_m")?,
+            lowest_point_m: field(FILE, &v, "lowest_point_m")?,
+            frames_checked: field(FILE, &v, "frames_checked")?,
+        })
+    }
+}
+
+impl SimFile {
+    /// Parses `sim.json`'s text.
+    pub fn parse(text: &str) -> Result<Self> {
+        let sim: SimFile = serde_json::from_value(parse_json("sim.json", text)?)
+            .map_err(|e| Error::bad_file("sim.json", format!("a field is malformed: {e}")))?;
+        if let Some(p) = &sim.torso {
+            check_lengths(
+                "sim.json",
+                "torso",
+                p.times_s.len(),
+                &[
+                    ("x_m", p.x_m.len()),
+                    ("y_m", p.y_m.len()),
+                    ("heading_rad", p.heading_rad.len()),
+                ],
+            )?;
+        }
+        if let Some(j) = &sim.joint_torques {
+            check_lengths(
+                "sim.json",
+                "joint_torques",
+                j.times_s.len(),
+                &[("torques_nm", j.torques_nm.len())],
+            )?;
+            if let Some(row) = j.torques_nm.iter().find(|r| r.len() != j.names.len()) {
+                return Err(Error::bad_file(
+                    "sim.json",
+                    format!(
+                        "a row of joint_torques.torques_nm has {} values for {} names",
+                        row.len(),
+                        j.names.len()
+                    ),
+                ));
+            }
+        }
+        Ok(sim)
+    }
+}
+
+/// Everything a report is drawn from.
+pub struct ReportInput<'a> {
+    /// The run folder's name, for the title.
+    pub run_name: String,
+    /// Where the page links `settings.toml` (relative to the page).
+    pub settings_href: String,
+    /// The settings file's text, shown in the page too.
+    pub settings_toml: String,
+    /// The crawl model the run used.
+    pub model: &'a CrawlModel,
+    /// `gait.json`.
+    pub gait: GaitFile,
+    /// The best nominal gait's closed-chain phase at the cost's sample times.
+    pub nominal: SampledGait,
+    /// `checks.json`.
+    pub checks: ChecksFile,
+    /// One crawl cycle, rebuilt from the gait and the settings.
+    pub cycle: &'a Cycle,
+    /// How many cycles the animation and the torso path show one after another.
+    pub cycles_shown: usize,
+    /// The torque table (`torque-table.bin`).
+    pub table: &'a TorqueTable,
+    /// The cost's four torque joints (ankle, knee, hip, shoulder pitch) and their weights.
+    pub torque_weights: Vec<(String, f64)>,
+    /// `sim.json`, when the run was simulated.
+    pub sim: Option<SimFile>,
+}

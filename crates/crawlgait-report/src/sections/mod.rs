@@ -1,0 +1,49 @@
+//! The report's sections, each an HTML fragment: the summary, the closed-chain gait and how it
+//! was found, the joints over the cycle, the body's motion, and the simulation.
+
+pub mod gait;
+pub mod joints;
+pub mod motion;
+pub mod summary;
+
+/// Escapes text for HTML text and attribute values.
+pub fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A plot in its figure, with an id the page's self-check and the tests find it by.
+pub fn figure(id: &str, svg: &str, caption: &str) -> String {
+    format!(
+        "<figure class=\"plot\" id=\"plot-{id}\">{svg}<figcaption>{}</figcaption></figure>\n",
+        escape(caption)
+    )
+}
+
+/// The `#t=...` link that shows the animation at time `t` (s).
+pub fn time_link(t: f64, text: &str) -> String {
+    format!("<a href=\"#t={t:.3}\">{}</a>", escape(text))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escape_covers_markup_and_quotes() {
+        assert_eq!(
+            escape("<a href=\"x\">&'</a>"),
+            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;&lt;/a&gt;"
+        );
+    }
+}
