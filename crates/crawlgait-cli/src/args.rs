@@ -8,6 +8,9 @@ use clap::{Args, Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "crawlgait", version, about, long_about = None)]
 pub struct Cli {
+    /// No progress bars (they are drawn only when standard error is a terminal anyway).
+    #[arg(long, global = true)]
+    pub quiet: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -30,6 +33,22 @@ pub enum Command {
     Bench(BenchCommand),
     /// The whole crawl cycle from a gait file, checked frame by frame and exported.
     Gait(GaitCommand),
+    /// Write the HTML report of a run folder (one self-contained file, no network).
+    Report(ReportCommand),
+}
+
+/// `crawlgait report`.
+#[derive(Debug, Args)]
+pub struct ReportCommand {
+    /// The folder `crawlgait run` wrote.
+    #[arg(long, value_name = "DIR")]
+    pub run: PathBuf,
+    /// The report file (default DIR/report.html).
+    #[arg(long, value_name = "FILE.html")]
+    pub out: Option<PathBuf>,
+    /// Cycles the animation and the torso path show one after another (1 to 20).
+    #[arg(long, default_value_t = 3)]
+    pub cycles: usize,
 }
 
 /// Grid and statics settings of the torque table.
@@ -249,6 +268,9 @@ pub struct RunCommand {
     /// Output folder (default: a new `crawlgait-out-N` folder in the working directory).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Do not write `report.html` (`crawlgait report --run DIR` writes it later).
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// Which robot to load.

@@ -348,7 +348,7 @@ mod resolve;
 #[cfg(test)]
 pub use flags::FLAGS_WITHOUT_KEY;
 pub use flags::{FLAG_KEYS, parse_torque_weights, parse_weights};
-pub use resolve::{Resolved, resolve};
+pub use resolve::{Origins, Resolved, resolve};
 
 #[cfg(test)]
 mod tests;

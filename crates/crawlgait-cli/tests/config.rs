@@ -152,6 +152,15 @@ fn a_run_repeated_from_its_settings_file_gives_the_same_bits() {
     for (name, bytes) in &a {
         if name == "gait.json" {
             assert_eq!(gait_json(bytes), gait_json(&b[name]), "gait.json differs");
+        } else if name == "report.html" {
+            // The same page but for the folder's name in its title.
+            let page = |bytes: &[u8], dir: &str| {
+                String::from_utf8_lossy(bytes).replace(&format!("crawlgait report: {dir}"), "")
+            };
+            assert!(
+                page(bytes, "first") == page(&b[name], "second"),
+                "report.html differs between the two runs"
+            );
         } else {
             assert!(bytes == &b[name], "{name} differs between the two runs");
         }

@@ -5,6 +5,7 @@ mod bench;
 pub mod gait;
 mod optimize;
 mod pose;
+pub mod report;
 mod robot;
 mod run;
 pub mod setup;
@@ -26,6 +27,7 @@ use crate::args::{Cli, Command, CrawlModelChoice, PoseAnglesDeg};
 
 /// Runs the chosen subcommand.
 pub fn dispatch(cli: Cli) -> Result<()> {
+    crate::progress::set_quiet(cli.quiet);
     match cli.command {
         Command::Robot(args) => robot::run(&args),
         Command::Table(args) => table::run(&args),
@@ -34,6 +36,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Pose(args) => pose::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Gait(args) => gait::run(&args),
+        Command::Report(args) => report::run(&args),
     }
 }
 

@@ -62,11 +62,7 @@ pub fn design(
     };
     let [[t3lo, t3hi], [t4lo, t4hi]] = cost.table_ranges_rad;
     let best_nominal = best_nominal_gait(cost, &nodes(t3lo, t3hi), &nodes(t4lo, t4hi))?;
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new_spinner()
-    };
+    let bar = crate::progress::spinner("optimizing", quiet);
     let optimized = optimize_gait(
         cost,
         kind,

@@ -144,6 +144,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
     print!("{}", super::gait::summary(&checked));
     let written = super::gait::write_exports(&model.robot, &checked, &dir, &settings.formats()?)?;
     println!("  exports in {}: {}", dir.display(), written.join(", "));
+    if !args.no_report {
+        super::report::report_line(&dir)?;
+    }
     println!(
         "  settings used: {} (repeat with --config)",
         settings_path.display()

@@ -102,16 +102,10 @@ pub fn build_table_with(
     settings: &StaticsSettings,
     quiet: bool,
 ) -> Result<TorqueTable> {
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(grid.len() as u64)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "torque table {bar:40} {pos}/{len} poses {elapsed}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = crate::progress::bar(
+        grid.len() as u64,
+        "torque table {bar:40} {pos}/{len} poses {elapsed}",
+        quiet,
     );
     let table = build_torque_table(model, grid, settings, &|done| bar.set_position(done as u64))
         .context("building the torque table")?;

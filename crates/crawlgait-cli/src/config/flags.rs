@@ -44,9 +44,10 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("cycles", "export.cycles"),
 ];
 
-/// The flags of `run` that have no key: where the settings come from and where outputs go.
+/// The flags of `run` that have no key: where the settings come from and where outputs go, and
+/// whether the report (a view of the outputs, not a setting of them) is written.
 #[cfg(test)]
-pub const FLAGS_WITHOUT_KEY: &[&str] = &["config", "out"];
+pub const FLAGS_WITHOUT_KEY: &[&str] = &["config", "out", "no-report"];
 
 /// Parses `JOINT=W,JOINT=W`.
 pub fn parse_weights(flag: &str, spec: &str) -> Result<BTreeMap<String, f64>> {

@@ -123,6 +123,7 @@ fn parse_run(args: &[&str]) -> RunCommand {
     match Cli::try_parse_from(argv) {
         Ok(Cli {
             command: Command::Run(run),
+            ..
         }) => *run,
         Ok(other) => panic!("not run: {other:?}"),
         Err(e) => panic!("{args:?}: {e}"),
