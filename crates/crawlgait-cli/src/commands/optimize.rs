@@ -138,7 +138,7 @@ pub fn outcome_json(cost: &CostModel, o: &Outcome) -> Value {
         "parameterization": serde_json::to_value(cost.parameterization).unwrap_or(Value::Null),
         "history": r.history.iter().map(|g| json!({
             "generation": g.generation, "evaluations": g.evaluations, "best_cost": g.best_cost,
-            "mean_cost": g.mean_cost, "best_violation": g.best_violation, "stall_generations": g.stall_generations,
+            "mean_cost": g.mean_cost, "median_cost": g.median_cost, "run": g.run, "best_violation": g.best_violation, "stall_generations": g.stall_generations,
         })).collect::<Vec<_>>(),
     })
 }

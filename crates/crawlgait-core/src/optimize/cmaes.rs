@@ -190,6 +190,8 @@ pub struct Cmaes {
     dimension: usize,
     free_dimension: usize,
     restarts: usize,
+    /// The run (restarts done before it) the last evaluated generation belongs to.
+    evaluated_run: usize,
     finished: bool,
     run: Option<Run>,
     lambda: usize,
@@ -212,6 +214,7 @@ impl Cmaes {
             dimension: 0,
             free_dimension: 0,
             restarts: 0,
+            evaluated_run: 0,
             finished: false,
             run: None,
             lambda: 0,
@@ -335,6 +338,10 @@ impl<P: Problem> Solver<P> for Cmaes {
         "cmaes"
     }
 
+    fn run_index(&self) -> u64 {
+        self.evaluated_run as u64
+    }
+
     fn initialize(&mut self, evaluator: &mut Evaluator<'_, P>, rng: &mut ChaCha8Rng) -> Result<()> {
         let space = evaluator.space();
         self.dimension = space.dimension();
@@ -357,6 +364,7 @@ impl<P: Problem> Solver<P> for Cmaes {
             .collect();
         let n = self.active.len();
         self.restarts = 0;
+        self.evaluated_run = 0;
         self.finished = false;
         if n == 0 {
             // Nothing to search: evaluate the single repaired point.
@@ -404,6 +412,8 @@ impl<P: Problem> Solver<P> for Cmaes {
     }
 
     fn step(&mut self, evaluator: &mut Evaluator<'_, P>, rng: &mut ChaCha8Rng) -> Result<()> {
+        // A restart at the end of this step starts the next run, not this generation's.
+        self.evaluated_run = self.restarts;
         if self.finished {
             return Ok(());
         }

@@ -85,6 +85,8 @@ pub struct Evaluator<'a, P: Problem> {
     best: Evaluation,
     generation_cost_sum: f64,
     generation_cost_count: u64,
+    /// The finite costs of the generation, for its median.
+    generation_costs: Vec<f64>,
 }
 
 impl<'a, P: Problem> Evaluator<'a, P> {
@@ -119,6 +121,7 @@ impl<'a, P: Problem> Evaluator<'a, P> {
             best: Evaluation::worst(),
             generation_cost_sum: 0.0,
             generation_cost_count: 0,
+            generation_costs: Vec::new(),
         }
     }
 
@@ -152,6 +155,7 @@ impl<'a, P: Problem> Evaluator<'a, P> {
             if result.cost.is_finite() {
                 self.generation_cost_sum += result.cost;
                 self.generation_cost_count += 1;
+                self.generation_costs.push(result.cost);
             }
             if result.better_than(&self.best) {
                 self.best = *result;
@@ -177,15 +181,72 @@ impl<'a, P: Problem> Evaluator<'a, P> {
         self.best
     }
 
-    /// The mean of the finite costs evaluated since the last call (NaN if none), and resets it.
-    pub(crate) fn take_generation_mean_cost(&mut self) -> f64 {
+    /// The mean and the median of the finite costs evaluated since the last call (NaN if
+    /// none), and resets them.
+    pub(crate) fn take_generation_costs(&mut self) -> GenerationCosts {
         let mean = if self.generation_cost_count == 0 {
             f64::NAN
         } else {
             self.generation_cost_sum / self.generation_cost_count as f64
         };
+        let median = median(&mut self.generation_costs);
         self.generation_cost_sum = 0.0;
         self.generation_cost_count = 0;
-        mean
+        self.generation_costs.clear();
+        GenerationCosts { mean, median }
+    }
+}
+
+/// The mean and median of a generation's finite costs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GenerationCosts {
+    pub mean: f64,
+    pub median: f64,
+}
+
+/// The median of `values` (reordered; NaN when empty): the middle one, or the mean of the two
+/// middle ones.
+pub(crate) fn median(values: &mut [f64]) -> f64 {
+    let n = values.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let (_, upper, _) = values.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let upper = *upper;
+    if n % 2 == 1 {
+        return upper;
+    }
+    let lower = values[..n / 2]
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    0.5 * (lower + upper)
+}
+
+#[cfg(test)]
+mod median_tests {
+    use super::median;
+
+    #[test]
+    fn the_median_of_odd_and_even_counts() {
+        assert!(median(&mut []).is_nan());
+        assert_eq!(median(&mut [3.0]).to_bits(), 3.0f64.to_bits());
+        assert_eq!(median(&mut [5.0, 1.0, 4.0]).to_bits(), 4.0f64.to_bits());
+        assert_eq!(
+            median(&mut [5.0, 1.0, 4.0, 2.0]).to_bits(),
+            3.0f64.to_bits()
+        );
+        // Against sorting, on many lengths.
+        for n in 1..40usize {
+            let mut v: Vec<f64> = (0..n).map(|k| ((k * 7919) % 101) as f64 - 50.0).collect();
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let expected = if n % 2 == 1 {
+                sorted[n / 2]
+            } else {
+                0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+            };
+            assert_eq!(median(&mut v).to_bits(), expected.to_bits(), "{n}");
+        }
     }
 }

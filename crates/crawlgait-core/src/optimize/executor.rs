@@ -119,6 +119,10 @@ pub struct GenerationRecord {
     pub best_cost: f64,
     /// The mean of the finite costs evaluated in this generation (NaN if none).
     pub mean_cost: f64,
+    /// Their median (NaN if none).
+    pub median_cost: f64,
+    /// Which run of a restarting solver (CMA-ES's IPOP restarts) the generation belongs to.
+    pub run: u64,
     /// The violation of the best point so far.
     pub best_violation: f64,
     /// Generations since the best last improved.
@@ -133,6 +137,8 @@ impl GenerationRecord {
             evaluations: state.evaluations,
             best_cost: state.best.cost,
             mean_cost: state.mean_cost,
+            median_cost: state.median_cost,
+            run: state.run,
             best_violation: state.best.violation,
             stall_generations: state.stall_generations,
         }
@@ -216,12 +222,15 @@ impl<'a, P: Problem, S: Solver<P>> Executor<'a, P, S> {
         start: Instant,
     ) -> Result<OptimizationResult> {
         self.solver.initialize(&mut evaluator, rng)?;
+        let costs = evaluator.take_generation_costs();
         let mut state = State {
             generation: 0,
             evaluations: evaluator.evaluations(),
             best_x: evaluator.best_x().to_vec(),
             best: evaluator.best(),
-            mean_cost: evaluator.take_generation_mean_cost(),
+            mean_cost: costs.mean,
+            median_cost: costs.median,
+            run: self.solver.run_index(),
             stall_generations: 0,
             best_history: vec![evaluator.best()],
             elapsed: start.elapsed(),
@@ -240,7 +249,10 @@ impl<'a, P: Problem, S: Solver<P>> Executor<'a, P, S> {
                 state.stall_generations += 1;
             }
             state.best = best;
-            state.mean_cost = evaluator.take_generation_mean_cost();
+            let costs = evaluator.take_generation_costs();
+            state.mean_cost = costs.mean;
+            state.median_cost = costs.median;
+            state.run = self.solver.run_index();
             state.best_history.push(best);
             state.elapsed = start.elapsed();
             history.push(GenerationRecord::from_state(&state));

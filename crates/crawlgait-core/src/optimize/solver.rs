@@ -23,6 +23,11 @@ pub struct State {
     pub best: Evaluation,
     /// The mean of the finite costs evaluated in this generation (NaN if none).
     pub mean_cost: f64,
+    /// Their median (NaN if none).
+    pub median_cost: f64,
+    /// Which run of a restarting solver the generation belongs to (0 = the first; CMA-ES's IPOP
+    /// restarts count up).
+    pub run: u64,
     /// Generations since the best point last improved.
     pub stall_generations: u64,
     /// The best evaluation after each generation, index = generation.
@@ -45,6 +50,11 @@ pub trait Solver<P: Problem> {
 
     /// Runs one generation: create, evaluate and select new candidates.
     fn step(&mut self, evaluator: &mut Evaluator<'_, P>, rng: &mut ChaCha8Rng) -> Result<()>;
+
+    /// Which run the last generation belonged to, for a solver that restarts (default 0).
+    fn run_index(&self) -> u64 {
+        0
+    }
 
     /// The solver's own stopping rules, checked after each generation.
     fn terminate(&self, _state: &State) -> Option<TerminationReason> {
