@@ -111,7 +111,7 @@ pub fn convergence(history: &[GenerationEntry]) -> Result<String> {
             y_label: "log10 cost (N² m² s)".into(),
             lines: vec![
                 Line::solid(
-                    "best so far",
+                    "best so far (all runs)",
                     log10_points(&gens, |g| g.best_cost),
                     PALETTE[0],
                 ),
