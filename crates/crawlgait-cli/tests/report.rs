@@ -147,6 +147,23 @@ fn report_rewrites_the_same_page() {
     );
 }
 
+#[test]
+fn no_report_skips_it() {
+    let tmp = TempDir::new("no-report");
+    let dir = tmp.0.join("run");
+    let o = crawlgait(&[
+        "run",
+        "--max-evaluations",
+        "200",
+        "--no-report",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("checks.json").exists());
+    assert!(!dir.join("report.html").exists());
+}
+
 /// Copies the run folder, lets `spoil` change it, and checks that `report` refuses it with
 /// exit code 2 and a message with every needle, and writes nothing.
 fn refused(spoil: impl FnOnce(&Path), needles: &[&str]) {
