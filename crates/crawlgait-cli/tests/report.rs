@@ -164,10 +164,8 @@ fn no_report_skips_it() {
     assert!(!dir.join("report.html").exists());
 }
 
-/// Copies the run folder, lets `spoil` change it, and checks that `report` refuses it with
-/// exit code 2 and a message with every needle, and writes nothing.
-fn refused(spoil: impl FnOnce(&Path), needles: &[&str]) {
-    let tmp = TempDir::new("bad");
+/// A copy of the run folder, without its report, in `tmp`.
+fn copy_of_the_run(tmp: &TempDir) -> PathBuf {
     let dir = tmp.0.join("run");
     std::fs::create_dir_all(&dir).unwrap();
     for entry in std::fs::read_dir(run_folder()).unwrap() {
@@ -176,6 +174,36 @@ fn refused(spoil: impl FnOnce(&Path), needles: &[&str]) {
             std::fs::copy(entry.path(), dir.join(entry.file_name())).unwrap();
         }
     }
+    dir
+}
+
+#[test]
+fn a_sim_json_is_drawn_against_the_prediction() {
+    let tmp = TempDir::new("sim");
+    let dir = copy_of_the_run(&tmp);
+    // The fields the simulator writes that the report reads (crawlgait-sim's SimFile).
+    let sim = r#"{"format": "crawlgait-simulation", "version": 1, "passed": true, "runs": [
+        {"cycles": 2, "cycle_duration_s": 1.0, "settings": {"friction": 0.8},
+         "summary": {"mean_speed_m_s": 0.0395, "fell": false}, "passed": true,
+         "root_path": {"time_s": [0, 1, 2], "x_m": [0, 0.03, 0.07], "y_m": [0, 0, 0.001],
+                       "heading_rad": [0, 0, 0.01]},
+         "last_cycle": {"time_s": [1.0, 1.5, 2.0], "joints": ["LKneePitch"],
+                        "torque_nm": [[0.5], [0.7], [0.4]]}}]}"#;
+    std::fs::write(dir.join("sim.json"), sim).unwrap();
+    let o = crawlgait(&["report", "--run", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("39.5 mm/s (friction 0.8, every condition holds) (sim.json)"));
+    assert!(!html.contains("not simulated"));
+    // The torso path and the knee's torque have their simulated lines.
+    assert!(html.matches("simulated, friction 0.8").count() >= 4);
+}
+
+/// Copies the run folder, lets `spoil` change it, and checks that `report` refuses it with
+/// exit code 2 and a message with every needle, and writes nothing.
+fn refused(spoil: impl FnOnce(&Path), needles: &[&str]) {
+    let tmp = TempDir::new("bad");
+    let dir = copy_of_the_run(&tmp);
     spoil(&dir);
     let o = crawlgait(&["report", "--run", dir.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&o.stderr);

@@ -125,6 +125,7 @@ pub struct ChecksFile {
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct TorsoPath {
     /// Times (s).
+    #[serde(rename = "time_s")]
     pub times_s: Vec<f64>,
     /// Forward position (m).
     pub x_m: Vec<f64>,
@@ -134,10 +135,10 @@ pub struct TorsoPath {
     pub heading_rad: Vec<f64>,
 }
 
-/// Simulated joint torques.
-#[derive(Debug, Clone, Default, Deserialize)]
+/// Simulated joint torques over one cycle.
+#[derive(Debug, Clone, Default)]
 pub struct SimTorques {
-    /// Times (s).
+    /// Times within the cycle (s).
     pub times_s: Vec<f64>,
     /// Joint names, the order of each row of `torques_nm`.
     pub names: Vec<String>,
@@ -145,17 +146,73 @@ pub struct SimTorques {
     pub torques_nm: Vec<Vec<f64>>,
 }
 
-/// `sim.json`, the physics simulation of the cycles: every part is optional, and what is
-/// absent is shown as not simulated.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct SimFile {
-    /// The simulated mean forward speed (m/s).
+/// One simulated run of `sim.json` (the cycles played at one friction).
+#[derive(Debug, Clone, Default)]
+pub struct SimRun {
+    /// What tells it from the other runs (its friction coefficient).
+    pub label: String,
+    /// The measured mean forward speed (m/s).
     pub speed_m_s: Option<f64>,
-    /// The simulated torso path.
+    /// Whether every pass condition of the physics check held.
+    pub passed: Option<bool>,
+    /// Whether the robot fell.
+    pub fell: Option<bool>,
+    /// The measured torso (root) path over the cycles.
     pub torso: Option<TorsoPath>,
-    /// The simulated joint torques.
+    /// The motor torques over the last cycle, as times within a cycle.
     pub joint_torques: Option<SimTorques>,
+}
+
+/// `sim.json`, the physics simulation of the cycle (`crawlgait simulate`, or `crawlgait run`
+/// by default): one run per friction. Only the fields the report shows are read; each part
+/// that is absent is shown as not simulated.
+#[derive(Debug, Clone, Default)]
+pub struct SimFile {
+    /// The runs.
+    pub runs: Vec<SimRun>,
+}
+
+/// The fields of `sim.json` the report reads, as the simulator writes them.
+mod raw {
+    use serde::Deserialize;
+
+    #[derive(Debug, Default, Deserialize)]
+    #[serde(default)]
+    pub struct File {
+        pub runs: Vec<Run>,
+    }
+
+    #[derive(Debug, Default, Deserialize)]
+    #[serde(default)]
+    pub struct Run {
+        pub cycles: Option<usize>,
+        pub cycle_duration_s: Option<f64>,
+        pub settings: Option<Settings>,
+        pub summary: Option<Summary>,
+        pub passed: Option<bool>,
+        pub root_path: Option<super::TorsoPath>,
+        pub last_cycle: Option<Trace>,
+    }
+
+    #[derive(Debug, Default, Deserialize)]
+    #[serde(default)]
+    pub struct Settings {
+        pub friction: Option<f64>,
+    }
+
+    #[derive(Debug, Default, Deserialize)]
+    #[serde(default)]
+    pub struct Summary {
+        pub mean_speed_m_s: Option<f64>,
+        pub fell: Option<bool>,
+    }
+
+    #[derive(Debug, Default, Deserialize)]
+    pub struct Trace {
+        pub time_s: Vec<f64>,
+        pub joints: Vec<String>,
+        pub torque_nm: Vec<Vec<f64>>,
+    }
 }
 
 fn parse_json(file: &str, text: &str) -> Result<serde_json::Value> {
@@ -240,39 +297,71 @@ impl ChecksFile {
 impl SimFile {
     /// Parses `sim.json`'s text.
     pub fn parse(text: &str) -> Result<Self> {
-        let sim: SimFile = serde_json::from_value(parse_json("sim.json", text)?)
-            .map_err(|e| Error::bad_file("sim.json", format!("a field is malformed: {e}")))?;
-        if let Some(p) = &sim.torso {
-            check_lengths(
-                "sim.json",
-                "torso",
-                p.times_s.len(),
-                &[
-                    ("x_m", p.x_m.len()),
-                    ("y_m", p.y_m.len()),
-                    ("heading_rad", p.heading_rad.len()),
-                ],
-            )?;
-        }
-        if let Some(j) = &sim.joint_torques {
-            check_lengths(
-                "sim.json",
-                "joint_torques",
-                j.times_s.len(),
-                &[("torques_nm", j.torques_nm.len())],
-            )?;
-            if let Some(row) = j.torques_nm.iter().find(|r| r.len() != j.names.len()) {
-                return Err(Error::bad_file(
-                    "sim.json",
-                    format!(
-                        "a row of joint_torques.torques_nm has {} values for {} names",
-                        row.len(),
-                        j.names.len()
-                    ),
-                ));
+        const FILE: &str = "sim.json";
+        let file: raw::File = serde_json::from_value(parse_json(FILE, text)?)
+            .map_err(|e| Error::bad_file(FILE, format!("a field is malformed: {e}")))?;
+        let mut runs = Vec::with_capacity(file.runs.len());
+        for (k, run) in file.runs.into_iter().enumerate() {
+            let field = format!("runs[{k}]");
+            if let Some(p) = &run.root_path {
+                check_lengths(
+                    FILE,
+                    &format!("{field}.root_path"),
+                    p.times_s.len(),
+                    &[
+                        ("x_m", p.x_m.len()),
+                        ("y_m", p.y_m.len()),
+                        ("heading_rad", p.heading_rad.len()),
+                    ],
+                )?;
             }
+            let joint_torques = match run.last_cycle {
+                Some(trace) => {
+                    check_lengths(
+                        FILE,
+                        &format!("{field}.last_cycle"),
+                        trace.time_s.len(),
+                        &[("torque_nm", trace.torque_nm.len())],
+                    )?;
+                    if let Some(row) = trace
+                        .torque_nm
+                        .iter()
+                        .find(|r| r.len() != trace.joints.len())
+                    {
+                        return Err(Error::bad_file(
+                            FILE,
+                            format!(
+                                "a row of {field}.last_cycle.torque_nm has {} values for {} joints",
+                                row.len(),
+                                trace.joints.len()
+                            ),
+                        ));
+                    }
+                    // The last cycle's times from the motion's start, as times within a cycle.
+                    let start = match (run.cycles, run.cycle_duration_s) {
+                        (Some(n), Some(d)) if n > 0 => (n - 1) as f64 * d,
+                        _ => trace.time_s.first().copied().unwrap_or(0.0),
+                    };
+                    Some(SimTorques {
+                        times_s: trace.time_s.iter().map(|t| t - start).collect(),
+                        names: trace.joints,
+                        torques_nm: trace.torque_nm,
+                    })
+                }
+                None => None,
+            };
+            let friction = run.settings.and_then(|s| s.friction);
+            let summary = run.summary.unwrap_or_default();
+            runs.push(SimRun {
+                label: friction.map_or(format!("run {}", k + 1), |mu| format!("friction {mu}")),
+                speed_m_s: summary.mean_speed_m_s,
+                passed: run.passed,
+                fell: summary.fell,
+                torso: run.root_path,
+                joint_torques,
+            });
         }
-        Ok(sim)
+        Ok(SimFile { runs })
     }
 }
 
@@ -302,4 +391,42 @@ pub struct ReportInput<'a> {
     pub torque_weights: Vec<(String, f64)>,
     /// `sim.json`, when the run was simulated.
     pub sim: Option<SimFile>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sim_json_as_the_simulator_writes_it() {
+        let text = r#"{"format": "crawlgait-simulation", "version": 1, "passed": false, "runs": [
+            {"cycles": 3, "cycle_duration_s": 2.0, "settings": {"friction": 0.8},
+             "summary": {"mean_speed_m_s": 0.03, "fell": false}, "passed": false,
+             "root_path": {"time_s": [0, 1], "x_m": [0, 0.1], "y_m": [0, 0], "z_m": [0.1, 0.1],
+                           "heading_rad": [0, 0.01]},
+             "last_cycle": {"time_s": [4.0, 5.0], "joints": ["A", "B"],
+                            "torque_nm": [[1, 2], [3, 4]], "position_rad": [[0, 0], [0, 0]]}},
+            {"settings": {"friction": 0.5}}]}"#;
+        let sim = SimFile::parse(text).unwrap();
+        assert_eq!(sim.runs.len(), 2);
+        let r = &sim.runs[0];
+        assert_eq!(r.label, "friction 0.8");
+        assert_eq!(r.speed_m_s, Some(0.03));
+        assert_eq!(r.torso.as_ref().unwrap().x_m, vec![0.0, 0.1]);
+        let t = r.joint_torques.as_ref().unwrap();
+        // The third cycle starts at 4 s.
+        assert_eq!(t.times_s, vec![0.0, 1.0]);
+        assert_eq!(t.torques_nm[1], vec![3.0, 4.0]);
+        assert!(sim.runs[1].torso.is_none() && sim.runs[1].speed_m_s.is_none());
+    }
+
+    #[test]
+    fn a_sim_json_with_rows_of_the_wrong_length_is_refused_naming_the_field() {
+        let text = r#"{"runs": [{"last_cycle": {"time_s": [0], "joints": ["A", "B"], "torque_nm": [[1]]}}]}"#;
+        let e = SimFile::parse(text).unwrap_err().to_string();
+        assert!(
+            e.contains("sim.json") && e.contains("runs[0].last_cycle.torque_nm"),
+            "{e}"
+        );
+    }
 }

@@ -35,14 +35,16 @@ pub struct FrameSeries {
     /// Signed distance of the centre of mass, projected on the floor, to the support polygon
     /// (m, positive inside); `None` without contacts.
     pub stability_margin_m: Vec<Option<f64>>,
-    /// The root body's planar placement: x (m), y (m), heading about z (rad).
+    /// The root body's planar placement: x (m), y (m), heading ([`heading_rad`], rad).
     pub torso_xy_heading: Vec<[f64; 3]>,
 }
 
-/// The heading (rad) of a placement: the angle of its x axis about the world z axis.
+/// The heading (rad) of a root placement: the direction of its z axis on the floor, from +x
+/// toward +y (the simulator's definition; on a prone humanoid the torso's z axis points where
+/// the head does, while its x axis points at the floor and its projection flips).
 pub fn heading_rad(placement: &IsometryMatrix3<f64>) -> f64 {
     let r = placement.rotation.matrix();
-    r[(1, 0)].atan2(r[(0, 0)])
+    r[(1, 2)].atan2(r[(0, 2)])
 }
 
 /// The contact points of a frame on the floor, world coordinates (m).
@@ -123,4 +125,25 @@ pub fn frame_series(robot: &RobotModel, frames: &[MotionFrame]) -> Result<FrameS
         );
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Translation3, Vector3};
+
+    #[test]
+    fn the_heading_of_a_prone_root_is_where_its_head_points() {
+        // Prone: the torso's z axis (the head) along +x, its x axis (the chest) at the floor;
+        // then turned 30 degrees to the left.
+        let prone = Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
+        let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), 30f64.to_radians());
+        let placement =
+            IsometryMatrix3::from_parts(Translation3::new(0.3, 0.1, 0.05), turn * prone);
+        assert!(
+            (placement.rotation.matrix()[(2, 0)] + 1.0).abs() < 1e-12,
+            "chest down"
+        );
+        assert!((heading_rad(&placement) - 30f64.to_radians()).abs() < 1e-12);
+    }
 }

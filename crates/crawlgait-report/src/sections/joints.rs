@@ -16,7 +16,9 @@ const SIZE: (u32, u32) = (330, 210);
 pub fn joints(input: &ReportInput, series: &FrameSeries) -> Result<String> {
     let robot = &input.model.robot;
     let t = &series.times_s;
-    let sim = input.sim.as_ref().and_then(|s| s.joint_torques.as_ref());
+    // The first simulated run's torques (the others differ in friction only).
+    let sim_run = input.sim.as_ref().and_then(|s| s.runs.first());
+    let sim = sim_run.and_then(|r| r.joint_torques.as_ref());
     let mut s = format!(
         "<section id=\"joints\"><h2>Every joint over the cycle</h2>\n<p>One cycle of {:.2} s, \
          {} frames. Left: position against its URDF limits; middle: speed (finite differences) \
@@ -25,7 +27,7 @@ pub fn joints(input: &ReportInput, series: &FrameSeries) -> Result<String> {
         input.cycle.duration_s,
         t.len(),
         if sim.is_some() {
-            "and simulated, from sim.json"
+            "and simulated over the last simulated cycle, from sim.json"
         } else {
             "not simulated"
         }
@@ -91,7 +93,7 @@ pub fn joints(input: &ReportInput, series: &FrameSeries) -> Result<String> {
             if let Some(sim) = sim {
                 if let Some(c) = sim.names.iter().position(|n| n == name) {
                     lines.push(Line::solid(
-                        "simulated",
+                        format!("simulated, {}", sim_run.map_or("", |r| r.label.as_str())),
                         sim.times_s
                             .iter()
                             .zip(&sim.torques_nm)

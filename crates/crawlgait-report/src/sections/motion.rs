@@ -59,23 +59,35 @@ pub fn predicted_path(cycle: &Cycle, cycles: usize) -> crate::Result<TorsoPath> 
 /// The torso's path, predicted against simulated.
 pub fn torso_path(input: &ReportInput) -> Result<String> {
     let predicted = predicted_path(input.cycle, input.cycles_shown)?;
-    let simulated = input.sim.as_ref().and_then(|s| s.torso.as_ref());
+    let simulated: Vec<(&str, &TorsoPath)> = input
+        .sim
+        .iter()
+        .flat_map(|s| &s.runs)
+        .filter_map(|r| Some((r.label.as_str(), r.torso.as_ref()?)))
+        .collect();
     let mut s = format!(
         "<section id=\"torso\"><h2>The torso's path</h2>\n<p>{} cycles one after another. \
-         Predicted: the root body's placement of the cycle's frames. {}</p>\n<div class=\"row\">\n",
+         Predicted: the root body's placement of the cycle's frames; heading: the direction of its \
+         z axis on the floor (the simulator's definition); each path from its first sample. {}</p>\n<div class=\"row\">\n",
         input.cycles_shown,
-        if simulated.is_some() {
-            "Simulated: from sim.json."
+        if !simulated.is_empty() {
+            "Simulated: the root's measured path, from sim.json."
         } else {
             "<strong>Not simulated</strong>: this run has no sim.json."
         }
     );
     type Pick = fn(&TorsoPath, usize) -> f64;
+    // From each path's first sample, so that paths in frames of different origin compare.
     let parts: [(&str, &str, Pick); 3] = [
-        ("forward x", "x (mm)", |p, i| p.x_m[i] * 1e3),
-        ("sideways y", "y (mm)", |p, i| p.y_m[i] * 1e3),
-        ("heading", "heading (deg)", |p, i| {
-            rad_to_deg(p.heading_rad[i])
+        ("forward x", "x from the start (mm)", |p, i| {
+            (p.x_m[i] - p.x_m[0]) * 1e3
+        }),
+        ("sideways y", "y from the start (mm)", |p, i| {
+            (p.y_m[i] - p.y_m[0]) * 1e3
+        }),
+        ("heading", "heading change (deg)", |p, i| {
+            let d = p.heading_rad[i] - p.heading_rad[0];
+            rad_to_deg(d.sin().atan2(d.cos()))
         }),
     ];
     for (k, (name, unit, pick)) in parts.into_iter().enumerate() {
@@ -85,8 +97,17 @@ pub fn torso_path(input: &ReportInput) -> Result<String> {
                 .collect()
         };
         let mut lines = vec![Line::solid("predicted", points(&predicted), PALETTE[0])];
-        if let Some(sim) = simulated {
-            lines.push(Line::solid("simulated", points(sim), LIMIT_COLOR));
+        for (k, (label, sim)) in simulated.iter().enumerate() {
+            let color = if k == 0 {
+                LIMIT_COLOR
+            } else {
+                PALETTE[(k + 1) % PALETTE.len()]
+            };
+            lines.push(Line::solid(
+                format!("simulated, {label}"),
+                points(sim),
+                color,
+            ));
         }
         let plot = LinePlot {
             title: format!("torso {name}"),

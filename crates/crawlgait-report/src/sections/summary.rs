@@ -104,9 +104,29 @@ fn failures_html(input: &ReportInput) -> String {
 pub fn summary(input: &ReportInput) -> String {
     let cycle = input.cycle;
     let g = &input.gait;
-    let simulated = match input.sim.as_ref().and_then(|s| s.speed_m_s) {
-        Some(v) => format!("{:.1} mm/s", v * 1e3),
-        None => "not simulated".into(),
+    let simulated: Vec<String> = input
+        .sim
+        .iter()
+        .flat_map(|s| &s.runs)
+        .filter_map(|r| {
+            let v = r.speed_m_s?;
+            let verdict = match (r.passed, r.fell) {
+                (_, Some(true)) => ", fell",
+                (Some(true), _) => ", every condition holds",
+                (Some(false), _) => ", a condition fails",
+                _ => "",
+            };
+            Some(escape(&format!(
+                "{:.1} mm/s ({}{verdict})",
+                v * 1e3,
+                r.label
+            )))
+        })
+        .collect();
+    let simulated = if simulated.is_empty() {
+        "not simulated".to_string()
+    } else {
+        format!("{} (sim.json)", simulated.join("; "))
     };
     let margin = input
         .checks
