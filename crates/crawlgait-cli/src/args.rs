@@ -8,6 +8,9 @@ use clap::{Args, Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "crawlgait", version, about, long_about = None)]
 pub struct Cli {
+    /// No progress bars (they are drawn only when standard error is a terminal anyway).
+    #[arg(long, global = true)]
+    pub quiet: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -35,6 +38,8 @@ pub enum Command {
     /// How far claimed joint torques at one pose are from every statically consistent torque
     /// vector (gravity balanced by contact forces within their friction cones).
     Statics(StaticsArgs),
+    /// Write the HTML report of a run folder (one self-contained file, no network).
+    Report(ReportCommand),
 }
 
 /// The physics settings a user may change (the rest are in `crawlgait_sim::SimSettings`, with
@@ -75,6 +80,20 @@ pub struct SimulateCommand {
     /// Print the measurements as JSON instead of a summary.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `crawlgait report`.
+#[derive(Debug, Args)]
+pub struct ReportCommand {
+    /// The folder `crawlgait run` wrote.
+    #[arg(long, value_name = "DIR")]
+    pub run: PathBuf,
+    /// The report file (default DIR/report.html).
+    #[arg(long, value_name = "FILE.html")]
+    pub out: Option<PathBuf>,
+    /// Cycles the animation and the torso path show one after another (1 to 20).
+    #[arg(long, default_value_t = 3)]
+    pub cycles: usize,
 }
 
 /// Grid and statics settings of the torque table.
@@ -310,6 +329,9 @@ pub struct RunCommand {
     /// The physics check's settings.
     #[command(flatten)]
     pub physics: PhysicsArgs,
+    /// Do not write `report.html` (`crawlgait report --run DIR` writes it later).
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// Which robot to load.

@@ -8,6 +8,7 @@ mod args;
 mod commands;
 mod config;
 mod elbow_distance_cache;
+mod progress;
 mod svg;
 
 use std::process::ExitCode;

@@ -6,6 +6,7 @@ pub mod gait;
 mod optimize;
 mod pose;
 mod pose_batch;
+pub mod report;
 mod robot;
 mod run;
 pub mod setup;
@@ -30,6 +31,7 @@ use crate::args::{Cli, Command, CrawlModelChoice, PoseAnglesDeg};
 
 /// Runs the chosen subcommand.
 pub fn dispatch(cli: Cli) -> Result<()> {
+    crate::progress::set_quiet(cli.quiet);
     match cli.command {
         Command::Robot(args) => robot::run(&args),
         Command::Table(args) => table::run(&args),
@@ -40,6 +42,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Gait(args) => gait::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Statics(args) => statics::run(&args),
+        Command::Report(args) => report::run(&args),
     }
 }
 

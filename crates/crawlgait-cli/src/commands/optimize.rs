@@ -62,11 +62,7 @@ pub fn design(
     };
     let [[t3lo, t3hi], [t4lo, t4hi]] = cost.table_ranges_rad;
     let best_nominal = best_nominal_gait(cost, &nodes(t3lo, t3hi), &nodes(t4lo, t4hi))?;
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new_spinner()
-    };
+    let bar = crate::progress::spinner("optimizing", quiet);
     let optimized = optimize_gait(
         cost,
         kind,
@@ -142,7 +138,7 @@ pub fn outcome_json(cost: &CostModel, o: &Outcome) -> Value {
         "parameterization": serde_json::to_value(cost.parameterization).unwrap_or(Value::Null),
         "history": r.history.iter().map(|g| json!({
             "generation": g.generation, "evaluations": g.evaluations, "best_cost": g.best_cost,
-            "mean_cost": g.mean_cost, "best_violation": g.best_violation, "stall_generations": g.stall_generations,
+            "mean_cost": g.mean_cost, "median_cost": g.median_cost, "run": g.run, "best_violation": g.best_violation, "stall_generations": g.stall_generations,
         })).collect::<Vec<_>>(),
     })
 }

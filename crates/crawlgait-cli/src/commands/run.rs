@@ -147,6 +147,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
     if !args.no_simulate {
         simulate_cycle(model, &checked.trajectory, args, &dir)?;
     }
+    if !args.no_report {
+        super::report::report_line(&dir)?;
+    }
     println!(
         "  settings used: {} (repeat with --config)",
         settings_path.display()

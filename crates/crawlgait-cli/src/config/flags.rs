@@ -44,7 +44,8 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("cycles", "export.cycles"),
 ];
 
-/// The flags of `run` that have no key: where the settings come from and where outputs go.
+/// The flags of `run` that have no key: where the settings come from and where outputs go, and
+/// whether the report (a view of the outputs, not a setting of them) is written.
 #[cfg(test)]
 ///
 /// The physics check's flags have no key yet: `sim.json` records every physics setting used
@@ -58,6 +59,7 @@ pub const FLAGS_WITHOUT_KEY: &[&str] = &[
     "sim-friction",
     "effort-scale",
     "time-step",
+    "no-report",
 ];
 
 /// Parses `JOINT=W,JOINT=W`.
