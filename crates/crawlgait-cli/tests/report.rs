@@ -59,6 +59,10 @@ fn run_folder() -> &'static Path {
             "run",
             "--max-evaluations",
             "3000",
+            "--sim-cycles",
+            "1",
+            "--sim-friction",
+            "0.7",
             "--out",
             dir.to_str().unwrap(),
         ]);
@@ -109,7 +113,8 @@ fn run_writes_a_self_contained_report() {
         );
     }
     assert!(html.contains("href=\"settings.toml\""));
-    assert!(html.contains("not simulated"));
+    // The run's physics check reaches the report: simulated torques beside the quasi-static.
+    assert!(html.contains("and simulated over the last simulated cycle, from sim.json"));
     let checks: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run_folder().join("checks.json")).unwrap())
             .unwrap();
@@ -156,6 +161,7 @@ fn no_report_skips_it() {
         "--max-evaluations",
         "200",
         "--no-report",
+        "--no-simulate",
         "--out",
         dir.to_str().unwrap(),
     ]);

@@ -1,10 +1,15 @@
 //! The simulator tested as a simulator: free fall, a pendulum's torque at rest, the prone Nao
 //! at rest on a closed-chain pose, and the same bits for the same inputs.
 
+use crawlgait_core::gait::checks::floor_supports::floor_points;
+use crawlgait_core::kinematics::center_of_mass::center_of_mass;
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::kinematics::crawl_pose::closed_chain_configuration;
-use crawlgait_core::model::RobotModel;
+use crawlgait_core::kinematics::forward::forward_kinematics;
 use crawlgait_core::model::urdf::from_urdf_str;
+use crawlgait_core::model::{RobotModel, Workspace};
+use crawlgait_core::statics::consistency::{TorqueClaim, torque_consistency};
+use crawlgait_core::statics::quasi_static::StaticsSettings;
 use crawlgait_sim::servo::{ServoCommand, applied_torque, servo_commands, servo_gains};
 use crawlgait_sim::{RobotWorld, SimSettings};
 use nalgebra::{IsometryMatrix3, Translation3};
@@ -190,6 +195,36 @@ fn the_prone_nao_holding_a_closed_chain_pose_rests_on_the_floor_with_its_weight(
     assert!(
         sat.iter().all(|s| !s),
         "no motor at its limit while holding a stroke pose"
+    );
+
+    // The motors' torques at rest are a statically consistent set for the settled pose under
+    // the quasi-static model: gravity balanced by floor forces in friction cones at the points
+    // that touch (the shapes' points within 2 mm of the floor), the base's six rows exact.
+    let (tau, _) = servo_step(&mut world, &q0);
+    let mut q = vec![0.0; model.nq()];
+    world.joint_positions(&mut q);
+    let mut ws = Workspace::new(model);
+    forward_kinematics(model, &mut ws, &world.body_placement(0), &q);
+    center_of_mass(model, &mut ws);
+    let mut contacts = Vec::new();
+    floor_points(model, &ws, 0.002, &mut contacts);
+    let claims: Vec<TorqueClaim> = model
+        .joints()
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.mimic.is_none())
+        .map(|(j, _)| TorqueClaim::new(j, tau[j]))
+        .collect();
+    let mut statics = StaticsSettings::new(model);
+    statics.friction_coefficient = settings.friction;
+    let c = torque_consistency(model, &ws, &contacts, &claims, &statics).unwrap();
+    let largest = tau.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+    assert!(
+        c.distance_nm < 0.02 * largest,
+        "the settled torques lie {} N m from the consistent set ({} contact points; largest \
+         torque {largest} N m)",
+        c.distance_nm,
+        contacts.len()
     );
 }
 
