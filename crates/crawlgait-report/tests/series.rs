@@ -54,7 +54,8 @@ fn the_series_extremes_are_the_checks_extremes() {
             }
         }
     }
-    let expected = report.max_torque_ratio.unwrap().ratio;
+    // The series holds the quasi-static torques (no inertia) on the planned contacts.
+    let expected = report.max_quasi_static_torque_ratio.unwrap().ratio;
     assert!(
         (peak - expected).abs() <= 1e-12 * expected,
         "{peak} vs {expected}"
