@@ -135,6 +135,16 @@ pub struct TableCommand {
     /// each table's optimum on the other's.
     #[arg(long, num_args = 2, value_names = ["A", "B"])]
     pub compare: Option<Vec<PathBuf>>,
+    /// How the torques are found: `quasi-static` (default: the minimum-effort balance of
+    /// gravity by the contacts) or `settle` (the thesis's method: each pose held on the floor by
+    /// the servos in the physics engine for 1 s, about 1 s of CPU a pose; give a coarse grid),
+    /// compared with the quasi-static table on the same grid.
+    #[arg(
+        long,
+        default_value = "quasi-static",
+        value_name = "quasi-static|settle"
+    )]
+    pub method: String,
 }
 
 /// The gait and cost settings.

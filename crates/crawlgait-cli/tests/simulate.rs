@@ -284,3 +284,52 @@ fn run_plays_its_cycle_in_the_engine_and_writes_sim_json() {
         "the stroke's supports are measured"
     );
 }
+
+#[test]
+fn table_by_the_settle_method_holds_each_pose_in_the_engine() {
+    let dir = temp_dir("settle");
+    let out = dir.join("settled.csv");
+    let output = run(&[
+        "table",
+        "--method",
+        "settle",
+        "--theta3",
+        "20:20:5",
+        "--theta4",
+        "-7.5:-7.5:5",
+        "--alpha=-60:-60:5",
+        "--friction",
+        "0.7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        text.contains("settled torque table: 1 poses (1 reachable)"),
+        "{text}"
+    );
+    // At rest the engine's torques are one of the statically consistent sets.
+    let line = text
+        .lines()
+        .find(|l| l.contains("consistency of the settled torques"))
+        .unwrap();
+    let median: f64 = line
+        .split("median ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    assert!(median < 0.01, "{line}");
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .contains("crawlgait settle")
+    );
+    let bad = run(&["table", "--method", "shake", "--out", out.to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -13,6 +13,7 @@ pub mod motion;
 pub mod report;
 pub mod servo;
 pub mod settings;
+pub mod settle;
 pub mod simulate;
 pub mod world;
 

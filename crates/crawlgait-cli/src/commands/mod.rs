@@ -14,6 +14,7 @@ pub mod simulate;
 mod statics;
 mod table;
 mod table_compare;
+mod table_settle;
 
 use std::path::Path;
 use std::sync::Arc;

@@ -14,6 +14,11 @@ pub fn run(args: &TableCommand) -> Result<()> {
         return super::table_compare::compare(args, &files[0], &files[1]);
     }
     let (model, interval) = setup::crawl_model(&args.model)?;
+    match args.method.as_str() {
+        "quasi-static" => {}
+        "settle" => return super::table_settle::run(args, &model),
+        other => anyhow::bail!("--method {other:?}: expected quasi-static or settle"),
+    }
     let started = Instant::now();
     let table = setup::build_table(&model, &args.table, false)?;
     let elapsed = started.elapsed();
