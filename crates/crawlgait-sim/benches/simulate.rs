@@ -4,7 +4,7 @@
 
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::kinematics::crawl_pose::closed_chain_configuration;
-use crawlgait_sim::servo::{ServoCommand, servo_commands, servo_gains};
+use crawlgait_sim::servo::Servos;
 use crawlgait_sim::{RobotWorld, SimSettings};
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -17,23 +17,16 @@ fn one_simulated_second(c: &mut Criterion) {
         .expect("a reachable pose");
     let model = &crawl.robot;
     let settings = SimSettings::default();
-    let gains = servo_gains(model, &settings);
     let n = model.nq();
     let mut group = c.benchmark_group("simulate");
     group.sample_size(10);
     group.bench_function("nao_one_simulated_second", |b| {
         b.iter(|| {
             let mut world = RobotWorld::new(model, &settings, &q0, &base).expect("a world");
-            let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
-            let mut commands = vec![ServoCommand::Off; n];
-            let mut saturated = vec![false; n];
+            let mut servos = Servos::new(model, &settings);
             let zero = vec![0.0; n];
             for _ in 0..1000 {
-                world.joint_positions(&mut q);
-                world.joint_velocities(&mut v);
-                servo_commands(&gains, &q, &v, &q0, &zero, &mut commands, &mut saturated);
-                world.set_servo_commands(&commands);
-                world.step().expect("a finite state");
+                servos.step(&mut world, &q0, &zero).expect("a finite state");
             }
             world.body_placement(0)
         })

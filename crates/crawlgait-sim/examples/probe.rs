@@ -3,7 +3,7 @@
 
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::kinematics::crawl_pose::closed_chain_configuration;
-use crawlgait_sim::servo::{ServoCommand, applied_torque, servo_commands, servo_gains};
+use crawlgait_sim::servo::Servos;
 use crawlgait_sim::{RobotWorld, SimSettings};
 
 fn main() {
@@ -25,23 +25,12 @@ fn main() {
     let model = &crawl.robot;
     let settings = SimSettings::default();
     let mut world = RobotWorld::new(model, &settings, &q0, &base).expect("a world");
-    let gains = servo_gains(model, &settings);
-    let n = model.nq();
-    let (mut q, mut v, mut vn, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut commands = vec![ServoCommand::Off; n];
-    let mut sat = vec![false; n];
-    let zero = vec![0.0; n];
+    let mut servos = Servos::new(model, &settings);
+    let zero = vec![0.0; model.nq()];
     let mut normal = vec![0.0; model.bodies().len()];
     for k in 0..3000 {
-        world.joint_positions(&mut q);
-        world.joint_velocities(&mut v);
-        servo_commands(&gains, &q, &v, &q0, &zero, &mut commands, &mut sat);
-        world.set_servo_commands(&commands);
-        world.step().expect("a finite state");
-        world.joint_velocities(&mut vn);
-        for j in 0..n {
-            tau[j] = applied_torque(&commands[j], q[j], vn[j], settings.time_step_s);
-        }
+        servos.step(&mut world, &q0, &zero).expect("a finite state");
+        let sat = &servos.saturated;
         if k % 250 == 0 {
             world.floor_normal_forces(&mut normal);
             let r = world.body_placement(0).translation.vector - base.translation.vector;
@@ -73,9 +62,9 @@ fn main() {
         println!(
             "{:16} tau {:+.3} of {:.3} N m, error {:+.4} rad",
             joint.name,
-            tau[j],
-            gains[j].limit_nm,
-            q0[j] - q[j]
+            servos.torques_nm[j],
+            servos.gains[j].limit_nm,
+            q0[j] - servos.q[j]
         );
     }
 }

@@ -20,6 +20,7 @@ use nalgebra::{IsometryMatrix3, Vector3};
 use serde::Serialize;
 
 use crate::settings::SimSettings;
+use crate::world::RobotWorld;
 
 /// One joint's servo.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -158,5 +159,70 @@ pub fn servo_commands(
                 feed_forward_nm: kd * v_target[j],
             }
         };
+    }
+}
+
+/// Every servo of a robot with its per-step scratch: one engine step toward a target, and what
+/// the motors did in it. The loop every caller of the engine needs (hold a pose, play a motion).
+#[derive(Debug, Clone)]
+pub struct Servos {
+    /// The gains of every joint (model order).
+    pub gains: Vec<ServoGains>,
+    /// Joint positions measured before the last step (rad).
+    pub q: Vec<f64>,
+    /// Joint velocities measured before the last step (rad/s).
+    pub v: Vec<f64>,
+    /// Joint velocities at the end of the last step (rad/s).
+    pub v_next: Vec<f64>,
+    /// The commands of the last step.
+    pub commands: Vec<ServoCommand>,
+    /// Whether each motor's law asked for more than its limit in the last step.
+    pub saturated: Vec<bool>,
+    /// The torque each motor applied in the last step, exactly (N m).
+    pub torques_nm: Vec<f64>,
+}
+
+impl Servos {
+    /// The servos of `model` under `settings`.
+    pub fn new(model: &RobotModel, settings: &SimSettings) -> Servos {
+        let n = model.nq();
+        Servos {
+            gains: servo_gains(model, settings),
+            q: vec![0.0; n],
+            v: vec![0.0; n],
+            v_next: vec![0.0; n],
+            commands: vec![ServoCommand::Off; n],
+            saturated: vec![false; n],
+            torques_nm: vec![0.0; n],
+        }
+    }
+
+    /// Measures the joints, commands every motor toward `q_target` at `v_target`, steps the
+    /// engine once and records the torques the motors applied.
+    pub fn step(
+        &mut self,
+        world: &mut RobotWorld,
+        q_target: &[f64],
+        v_target: &[f64],
+    ) -> crate::Result<()> {
+        world.joint_positions(&mut self.q);
+        world.joint_velocities(&mut self.v);
+        servo_commands(
+            &self.gains,
+            &self.q,
+            &self.v,
+            q_target,
+            v_target,
+            &mut self.commands,
+            &mut self.saturated,
+        );
+        world.set_servo_commands(&self.commands);
+        world.step()?;
+        world.joint_velocities(&mut self.v_next);
+        let dt = world.time_step_s();
+        for j in 0..self.torques_nm.len() {
+            self.torques_nm[j] = applied_torque(&self.commands[j], self.q[j], self.v_next[j], dt);
+        }
+        Ok(())
     }
 }

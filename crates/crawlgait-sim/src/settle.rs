@@ -11,7 +11,7 @@ use crawlgait_core::{Error, model::Workspace};
 use rayon::prelude::*;
 
 use crate::error::{Result, SimError};
-use crate::servo::{ServoCommand, applied_torque, servo_commands, servo_gains};
+use crate::servo::Servos;
 use crate::settings::SimSettings;
 use crate::world::RobotWorld;
 
@@ -71,26 +71,15 @@ pub fn settle_pose(
         }
         Err(e) => return Err(SimError::Core(e)),
     };
-    let gains = servo_gains(robot, settings);
+    let mut servos = Servos::new(robot, settings);
     let mut world = RobotWorld::new(robot, settings, &q0, &base)?;
-    let dt = settings.time_step_s;
-    let steps = ((settings.settle_s / dt).round() as usize).max(1);
-    let (mut q, mut v, mut v_next) = (vec![0.0; nq], vec![0.0; nq], vec![0.0; nq]);
-    let mut commands = vec![ServoCommand::Off; nq];
-    let mut saturated = vec![false; nq];
+    let steps = ((settings.settle_s / settings.time_step_s).round() as usize).max(1);
     let zero = vec![0.0; nq];
-    let mut tau = vec![0.0; nq];
     for _ in 0..steps {
-        world.joint_positions(&mut q);
-        world.joint_velocities(&mut v);
-        servo_commands(&gains, &q, &v, &q0, &zero, &mut commands, &mut saturated);
-        world.set_servo_commands(&commands);
-        world.step()?;
-        world.joint_velocities(&mut v_next);
-        for j in 0..nq {
-            tau[j] = applied_torque(&commands[j], q[j], v_next[j], dt);
-        }
+        servos.step(&mut world, &q0, &zero)?;
     }
+    let (tau, saturated) = (&servos.torques_nm, &servos.saturated);
+    let mut q = vec![0.0; nq];
     let mut normal = vec![0.0; robot.bodies().len()];
     world.floor_normal_forces(&mut normal);
     world.joint_positions(&mut q);
@@ -108,7 +97,7 @@ pub fn settle_pose(
     );
     Ok(SettledPose {
         record,
-        torques_nm: tau,
+        torques_nm: tau.clone(),
         q_rad: q,
         drift_m: (end.translation.vector - base.translation.vector).norm(),
         base: end,

@@ -13,7 +13,7 @@ use crate::report::{
     BodyContact, ContactSlip, Criterion, JointStats, JointTrace, RootPath, SegmentReport,
     SimReport, SimSummary,
 };
-use crate::servo::{ServoCommand, applied_torque, servo_commands, servo_gains};
+use crate::servo::Servos;
 use crate::settings::SimSettings;
 use crate::world::RobotWorld;
 
@@ -157,18 +157,14 @@ pub fn simulate(
     }
     let nq = model.nq();
     let nb = model.bodies().len();
-    let gains = servo_gains(model, settings);
+    let mut servos = Servos::new(model, settings);
     let base0 = motion.start_placement(model);
     let mut world = RobotWorld::new(model, settings, &motion.q[0], &base0)?;
     let dt = settings.time_step_s;
     let mut ws = Workspace::new(model);
 
-    let (mut q, mut v) = (vec![0.0; nq], vec![0.0; nq]);
+    let mut q = vec![0.0; nq];
     let (mut q_ref, mut v_ref) = (vec![0.0; nq], vec![0.0; nq]);
-    let mut tau = vec![0.0; nq];
-    let mut commands = vec![ServoCommand::Off; nq];
-    let mut saturated = vec![false; nq];
-    let mut v_next = vec![0.0; nq];
     let mut overshoot = 0.0f64;
     let mut normal = vec![0.0; nb];
     let mut steps = 0usize;
@@ -177,19 +173,7 @@ pub fn simulate(
     let settle_steps = (settings.settle_s / dt).round() as usize;
     motion.targets(0.0, &mut q_ref, &mut v_ref);
     for _ in 0..settle_steps {
-        world.joint_positions(&mut q);
-        world.joint_velocities(&mut v);
-        servo_commands(
-            &gains,
-            &q,
-            &v,
-            &q_ref,
-            &v_ref,
-            &mut commands,
-            &mut saturated,
-        );
-        world.set_servo_commands(&commands);
-        world.step()?;
+        servos.step(&mut world, &q_ref, &v_ref)?;
         steps += 1;
     }
     let start_root = world.body_placement(0);
@@ -246,7 +230,6 @@ pub fn simulate(
         let cycle = ((t / period).floor() as usize).min(cycles - 1);
         let t_in = t - cycle as f64 * period;
         world.joint_positions(&mut q);
-        world.joint_velocities(&mut v);
 
         // Samples at the frame times (and the cycle boundaries).
         while next_sample.0 < cycles {
@@ -264,7 +247,7 @@ pub fn simulate(
             if c == cycles - 1 {
                 trace.time_s.push(ts);
                 trace.position_rad.push(q.clone());
-                trace.torque_nm.push(tau.clone());
+                trace.torque_nm.push(servos.torques_nm.clone());
             }
             if f + 1 == frame_times.len() {
                 cycle_roots.push(world.body_placement(0));
@@ -319,23 +302,12 @@ pub fn simulate(
         }
 
         motion.targets(t_in, &mut q_ref, &mut v_ref);
-        servo_commands(
-            &gains,
-            &q,
-            &v,
-            &q_ref,
-            &v_ref,
-            &mut commands,
-            &mut saturated,
-        );
-        world.set_servo_commands(&commands);
-        world.step()?;
+        servos.step(&mut world, &q_ref, &v_ref)?;
         steps += 1;
-        world.joint_velocities(&mut v_next);
-        for j in 0..nq {
-            tau[j] = applied_torque(&commands[j], q[j], v_next[j], dt);
-            if gains[j].limit_nm > 0.0 {
-                overshoot = overshoot.max(tau[j].abs() / gains[j].limit_nm - 1.0);
+        let (tau, saturated) = (&servos.torques_nm, &servos.saturated);
+        for (t, g) in tau.iter().zip(&servos.gains) {
+            if g.limit_nm > 0.0 {
+                overshoot = overshoot.max(t.abs() / g.limit_nm - 1.0);
             }
         }
         world.floor_normal_forces(&mut normal);
@@ -377,7 +349,7 @@ pub fn simulate(
         (last_root.translation.x - start_root.translation.x) / (cycles as f64 * period);
     let predicted_speed_m_s = motion.forward_distance_m.map(|d| d / period);
 
-    let limits: Vec<f64> = gains.iter().map(|g| g.limit_nm).collect();
+    let limits: Vec<f64> = servos.gains.iter().map(|g| g.limit_nm).collect();
     let joints: Vec<JointStats> = model
         .joints()
         .iter()
@@ -504,7 +476,7 @@ pub fn simulate(
         cycles,
         cycle_duration_s: period,
         settings: settings.clone(),
-        servos: gains,
+        servos: servos.gains,
         excluded_self_collision_pairs: world.excluded_pairs(),
         summary,
         criteria,

@@ -404,7 +404,8 @@ impl<'m> RobotWorld<'m> {
     }
 
     /// Sets an explicit motor torque on every joint (N m, model order) for the next step, as
-    /// [`RobotWorld::set_servo_commands`] applies them; clears every implicit servo.
+    /// [`RobotWorld::set_servo_commands`] applies them; the implicit springs and dampers it set
+    /// stay until the next servo commands.
     pub fn set_joint_torques(&mut self, tau: &[f64]) {
         for &h in &self.bodies {
             self.world.bodies[h].reset_torques(false);
@@ -419,20 +420,6 @@ impl<'m> RobotWorld<'m> {
             let torque = axis * tau[j];
             self.world.bodies[child].add_torque(torque, false);
             self.world.bodies[self.bodies[joint.parent_body]].add_torque(-torque, false);
-        }
-    }
-
-    /// Removes every implicit servo (springs and dampers) from the joints.
-    pub fn clear_servos(&mut self) {
-        let links = self.links.clone();
-        let model = self.model;
-        let mb = self.multibody_mut();
-        for joint in model.joints() {
-            if let Some(link) = mb.link_mut(links[joint.child_body]) {
-                let dof = link.assembly_id();
-                link.joint.set_spring(3, 0.0, 0.0);
-                mb.damping_mut()[dof] = 0.0;
-            }
         }
     }
 

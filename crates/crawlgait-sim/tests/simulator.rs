@@ -10,7 +10,7 @@ use crawlgait_core::model::urdf::from_urdf_str;
 use crawlgait_core::model::{RobotModel, Workspace};
 use crawlgait_core::statics::consistency::{TorqueClaim, torque_consistency};
 use crawlgait_core::statics::quasi_static::StaticsSettings;
-use crawlgait_sim::servo::{ServoCommand, applied_torque, servo_commands, servo_gains};
+use crawlgait_sim::servo::{Servos, servo_gains};
 use crawlgait_sim::{RobotWorld, SimSettings};
 use nalgebra::{IsometryMatrix3, Translation3};
 
@@ -36,32 +36,10 @@ const PENDULUM: &str = r#"<robot name="pendulum">
 
 /// One step of every servo toward `target` (zero target speed); returns the torques applied.
 fn servo_step(world: &mut RobotWorld, target: &[f64]) -> (Vec<f64>, Vec<bool>) {
-    let model = world.model();
-    let settings = SimSettings::default();
-    let gains = servo_gains(model, &settings);
-    let n = model.nq();
-    let (mut q, mut v, mut v_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut commands = vec![ServoCommand::Off; n];
-    let mut saturated = vec![false; n];
-    world.joint_positions(&mut q);
-    world.joint_velocities(&mut v);
-    servo_commands(
-        &gains,
-        &q,
-        &v,
-        target,
-        &vec![0.0; n],
-        &mut commands,
-        &mut saturated,
-    );
-    world.set_servo_commands(&commands);
-    world.step().unwrap();
-    world.joint_velocities(&mut v_next);
-    let dt = world.time_step_s();
-    let tau = (0..n)
-        .map(|j| applied_torque(&commands[j], q[j], v_next[j], dt))
-        .collect();
-    (tau, saturated)
+    let mut servos = Servos::new(world.model(), &SimSettings::default());
+    let zero = vec![0.0; target.len()];
+    servos.step(world, target, &zero).unwrap();
+    (servos.torques_nm, servos.saturated)
 }
 
 fn pendulum() -> RobotModel {

@@ -210,9 +210,7 @@ fn simulated_second(
     base: &nalgebra::IsometryMatrix3<f64>,
     repeats: usize,
 ) -> Result<()> {
-    use crawlgait_sim::servo::{ServoCommand, servo_commands, servo_gains};
     let settings = crawlgait_sim::SimSettings::default();
-    let gains = servo_gains(robot, &settings);
     let n = robot.nq();
     let steps = (1.0 / settings.time_step_s).round() as usize;
     let mut failure = None;
@@ -224,16 +222,10 @@ fn simulated_second(
                 return;
             }
         };
-        let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
-        let mut commands = vec![ServoCommand::Off; n];
-        let mut saturated = vec![false; n];
+        let mut servos = crawlgait_sim::servo::Servos::new(robot, &settings);
         let zero = vec![0.0; n];
         for _ in 0..steps {
-            world.joint_positions(&mut q);
-            world.joint_velocities(&mut v);
-            servo_commands(&gains, &q, &v, q0, &zero, &mut commands, &mut saturated);
-            world.set_servo_commands(&commands);
-            if let Err(e) = world.step() {
+            if let Err(e) = servos.step(&mut world, q0, &zero) {
                 failure = Some(e);
                 return;
             }
