@@ -34,6 +34,20 @@ fn quiet_on_broken_pipe() {
     }));
 }
 
+/// A job that ran to its end but whose result may not be used (no feasible gait, every export
+/// refused): the program says why and exits with code 1, after everything was written and the
+/// summary printed. Errors of input or of the work itself exit with 2.
+#[derive(Debug)]
+pub struct Unusable(pub String);
+
+impl std::fmt::Display for Unusable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Unusable {}
+
 fn main() -> ExitCode {
     quiet_on_broken_pipe();
     let cli = args::Cli::parse();
@@ -44,7 +58,11 @@ fn main() -> ExitCode {
             for cause in error.chain().skip(1) {
                 eprintln!("  caused by: {cause}");
             }
-            ExitCode::from(2)
+            if error.downcast_ref::<Unusable>().is_some() {
+                ExitCode::from(1)
+            } else {
+                ExitCode::from(2)
+            }
         }
     }
 }

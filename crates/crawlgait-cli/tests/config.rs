@@ -476,3 +476,38 @@ fn bad_config_files_exit_2_naming_the_file_the_key_and_the_value() {
     // Nothing is started, so nothing is written, when the settings are refused before the work.
     assert!(!out.join("torque-table.csv").exists());
 }
+
+/// A run that finds no feasible gait (a table corner where every gait leaves the hip's limit)
+/// writes everything, prints its summary, and exits 1, saying why; not 0, and not 2 (the input
+/// was valid).
+#[test]
+fn a_run_without_a_feasible_gait_exits_1_after_writing_everything() {
+    let scratch = Scratch::new("infeasible");
+    let out = scratch.path("out");
+    let output = run(&[
+        "run",
+        "--no-simulate",
+        "--no-report",
+        "--out",
+        out.to_str().unwrap(),
+        "--theta3",
+        "-30:-25:5",
+        "--theta4",
+        "35:40:5",
+        "--max-evaluations",
+        "50",
+    ]);
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{message}");
+    assert!(message.contains("no feasible gait was found"), "{message}");
+    assert!(!message.contains("panicked"), "{message}");
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        text.contains("INFEASIBLE") && text.contains("done in"),
+        "{text}"
+    );
+    let gait: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("gait.json")).unwrap()).unwrap();
+    assert_eq!(gait["optimized"]["feasible"], false);
+    assert!(out.join("checks.json").exists() && out.join("settings.toml").exists());
+}

@@ -283,6 +283,64 @@ fn run_plays_its_cycle_in_the_engine_and_writes_sim_json() {
         !stroke["slip"].as_array().unwrap().is_empty(),
         "the stroke's supports are measured"
     );
+
+    // The optimization validated in physics: both strokes predicted and measured.
+    assert!(text.contains("the optimization in physics"), "{text}");
+    let validation: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stroke-torque.json")).unwrap())
+            .unwrap();
+    assert_eq!(validation["passed"], true, "{validation}");
+    assert_eq!(validation["friction"], 0.7);
+    for gait in ["optimized", "best_nominal"] {
+        let g = &validation[gait];
+        let joints = g["joints"].as_array().unwrap();
+        assert_eq!(joints.len(), 8, "{g}");
+        for (field, total) in [
+            (
+                "predicted_quasi_static_n2m2s",
+                "predicted_quasi_static_n2m2s",
+            ),
+            ("measured_physics_n2m2s", "measured_physics_n2m2s"),
+        ] {
+            // The total is the weighted sum of its joints.
+            let sum: f64 = joints
+                .iter()
+                .map(|j| j["weight_in_sum"].as_f64().unwrap() * j[field].as_f64().unwrap())
+                .sum();
+            let total = g[total].as_f64().unwrap();
+            assert!(total > 0.0 && (sum - total).abs() <= 1e-12 * total, "{g}");
+        }
+        // The engine and the model measure the same quantity: the same order of magnitude.
+        let ratio = g["measured_over_predicted"].as_f64().unwrap();
+        assert!((0.25..8.0).contains(&ratio), "{gait}: {ratio}");
+    }
+    // The optimized stroke's measurement is the one in sim.json (same run, same friction).
+    let weight = |name: &str| {
+        validation["optimized"]["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|j| j["joint"] == name)
+            .map_or(0.0, |j| j["weight_in_sum"].as_f64().unwrap())
+    };
+    let from_sim: f64 = stroke["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| {
+            weight(j["joint"].as_str().unwrap())
+                * j["torque_squared_integral_per_cycle_n2m2s"]
+                    .as_f64()
+                    .unwrap()
+        })
+        .sum();
+    let measured = validation["optimized"]["measured_physics_n2m2s"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (from_sim - measured).abs() <= 1e-12 * measured,
+        "{from_sim} vs {measured}"
+    );
 }
 
 #[test]

@@ -12,6 +12,7 @@ mod run;
 pub mod setup;
 pub mod simulate;
 mod statics;
+mod stroke_validation;
 mod table;
 mod table_compare;
 mod table_settle;

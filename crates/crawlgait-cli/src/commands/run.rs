@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use crawlgait_core::model::nao::EMBEDDED_ROBOTS;
 
-use super::{optimize, setup};
+use super::{optimize, setup, stroke_validation};
 use crate::args::{CrawlModelChoice, RobotChoice, RunCommand};
 use crate::config::{Resolved, RunConfig, resolve};
 
@@ -112,7 +112,7 @@ pub fn run(args: &RunCommand) -> Result<()> {
     let gait_path = dir.join("gait.json");
     super::write_file(&gait_path, serde_json::to_string_pretty(&value)?.as_bytes())?;
     println!(
-        "crawlgait run on {} ({:.1} s in all)",
+        "crawlgait run on {} (designed in {:.1} s; the whole run's time is the last line)",
         model.robot.name(),
         started.elapsed().as_secs_f64()
     );
@@ -144,8 +144,23 @@ pub fn run(args: &RunCommand) -> Result<()> {
     print!("{}", super::gait::summary(&checked));
     let written = super::gait::write_exports(&model.robot, &checked, &dir, &settings.formats()?)?;
     println!("  exports in {}: {}", dir.display(), written.join(", "));
+    let refused = written.iter().filter(|w| w.contains(" REFUSED: ")).count();
     if !args.no_simulate {
-        simulate_cycle(model, &checked.trajectory, args, &dir)?;
+        let (runs, cycles) = simulate_cycle(model, &checked.trajectory, args, &dir)?;
+        let (value, text) = stroke_validation::validate(&stroke_validation::Inputs {
+            model,
+            cost: &cost,
+            outcome: &outcome,
+            cycle_settings: &settings.cycle,
+            export_cycles: settings.export.cycles,
+            optimized: &checked,
+            runs: &runs,
+            cycles,
+        })?;
+        let path = dir.join("stroke-torque.json");
+        super::write_file(&path, serde_json::to_string_pretty(&value)?.as_bytes())?;
+        print!("{text}");
+        println!("    -> {}", path.display());
     }
     if !args.no_report {
         super::report::report_line(&dir)?;
@@ -155,17 +170,34 @@ pub fn run(args: &RunCommand) -> Result<()> {
         settings_path.display()
     );
     println!("  done in {:.1} s", started.elapsed().as_secs_f64());
+    let breakdown = &outcome.optimized.cost;
+    if breakdown.violation_measure > 0.0 {
+        return Err(crate::Unusable(format!(
+            "no feasible gait was found: the best gait violates its constraints (violation \
+             measure {:.3e}; see gait.json, \"optimized\".\"violations\"); every file is written, \
+             but the gait is not one to play",
+            breakdown.violation_measure
+        ))
+        .into());
+    }
+    if refused > 0 && refused == written.len() - 1 {
+        return Err(crate::Unusable(format!(
+            "every export was refused ({refused} of {refused}; the reasons are in the exports \
+             line above and in checks.json)"
+        ))
+        .into());
+    }
     Ok(())
 }
 
 /// The physics check: the cycle played in the engine at each friction, `sim.json` written, the
-/// measured numbers printed beside the predicted ones.
+/// measured numbers printed beside the predicted ones. Returns the runs and their cycle count.
 fn simulate_cycle(
     model: &crawlgait_core::kinematics::crawl_model::CrawlModel,
     trajectory: &crawlgait_core::export::Trajectory,
     args: &RunCommand,
     dir: &std::path::Path,
-) -> Result<()> {
+) -> Result<(Vec<crawlgait_sim::SimReport>, usize)> {
     let (runs, cycles) = super::simulate::physics_settings(
         &args.physics,
         args.sim_friction.as_deref(),
@@ -195,5 +227,5 @@ fn simulate_cycle(
             println!("    {line}");
         }
     }
-    Ok(())
+    Ok((file.runs, cycles))
 }

@@ -6,3 +6,4 @@ pub mod cycle;
 pub mod design;
 pub mod frames;
 pub mod spline;
+pub mod stroke_torque;
