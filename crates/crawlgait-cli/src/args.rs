@@ -317,6 +317,14 @@ pub struct RunCommand {
     /// Whether to slow a segment whose joints would exceed their velocity limits (default true).
     #[arg(long, value_name = "true|false")]
     pub respect_velocity_limits: Option<bool>,
+    /// Whether to slow a segment whose torques with inertia would exceed the effort limits
+    /// (default true).
+    #[arg(long, value_name = "true|false")]
+    pub respect_torque_limits: Option<bool>,
+    /// The height the resting poses should stay within (m, default 0.22: the Nao's profile
+    /// limit); the resting poses within it are preferred.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub max_height: Option<f64>,
     /// Export formats, comma-separated: json, csv, naoqi, ros2, webots (default all).
     #[arg(long, value_name = "F,F")]
     pub formats: Option<String>,

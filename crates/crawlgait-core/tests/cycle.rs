@@ -433,3 +433,78 @@ fn only_arms_forward_fails_the_checks_and_only_on_stability() {
         cycle.speed_m_s
     );
 }
+
+/// The resting poses are chosen within the height limit (issue #12's 0.22 m profile on the Nao):
+/// the whole cycle stays within it, and without the limit the set-down pose's head does not.
+#[test]
+fn the_cycle_stays_within_the_height_limit() {
+    use crawlgait_core::gait::checks::{CheckSettings, check_motion};
+    let model = nao();
+    let (p, _) = nominal();
+    let params = p.nominal_parameters(deg_to_rad(-2.5), deg_to_rad(-30.0));
+    let height = |settings: &CycleSettings| {
+        let cycle = build_cycle(&model, &p, &params, settings).unwrap();
+        let report = check_motion(&model.robot, &cycle.frames, &CheckSettings::default()).unwrap();
+        report.max_profile_height_m
+    };
+    let limited = height(&CycleSettings::default());
+    let free = height(&CycleSettings {
+        max_height_m: 1.0,
+        ..CycleSettings::default()
+    });
+    println!("highest point {limited:.4} m within 0.22 m, {free:.4} m without a limit");
+    assert!(limited <= 0.22 + 1e-9, "{limited}");
+    assert!(free > 0.22, "{free}");
+}
+
+/// A cycle squeezed in time (a 0.15 s stroke, 0.15 s segments) has frames whose planned
+/// contacts carry them at rest but not with their inertia; with the torque rule its segments are
+/// slowed until every frame besides `arms_forward` (which no timing carries) is carried by its
+/// planned contacts within the effort limits, and the slowdown is reported.
+#[test]
+fn segments_are_slowed_to_keep_their_torques_within_the_limits() {
+    use crawlgait_core::gait::checks::{CheckSettings, TorqueModel, check_motion};
+    let model = nao();
+    let (p, _) = nominal();
+    let params = p.nominal_parameters(deg_to_rad(-2.5), deg_to_rad(-30.0));
+    let outcome = |respect: bool| {
+        let settings = CycleSettings {
+            stroke_duration_s: Some(0.15),
+            min_segment_s: 0.15,
+            respect_torque_limits: respect,
+            ..CycleSettings::default()
+        };
+        let cycle = build_cycle(&model, &p, &params, &settings).unwrap();
+        let report = check_motion(&model.robot, &cycle.frames, &CheckSettings::default()).unwrap();
+        let frames = || {
+            report
+                .frame_torques
+                .iter()
+                .filter(|f| f.segment != "arms_forward")
+        };
+        let off_plan = frames()
+            .filter(|f| f.model != TorqueModel::PlannedContacts)
+            .count();
+        let peak = frames().map(|f| f.peak_ratio).fold(0.0, f64::max);
+        let slowdown = cycle
+            .segments
+            .iter()
+            .map(|s| s.torque_slowdown)
+            .fold(1.0, f64::max);
+        (off_plan, peak, slowdown, cycle.duration_s)
+    };
+    let (fast_off, fast_peak, none, fast_s) = outcome(false);
+    let (off, peak, factor, slowed_s) = outcome(true);
+    println!(
+        "{fast_off} frames off their plan, peak {fast_peak:.3} in {fast_s:.2} s; slowed by up \
+         to {factor:.2}: {off} frames off their plan, peak {peak:.3} in {slowed_s:.2} s"
+    );
+    assert!(fast_off > 0 || fast_peak > 1.0, "{fast_off} {fast_peak}");
+    assert!((none - 1.0).abs() < f64::EPSILON, "{none}");
+    assert_eq!(off, 0);
+    assert!(peak <= 1.0, "{peak}");
+    assert!(
+        factor > 1.0 && slowed_s > fast_s,
+        "{factor} {slowed_s} {fast_s}"
+    );
+}

@@ -146,21 +146,15 @@ pub fn run(args: &RunCommand) -> Result<()> {
     println!("  exports in {}: {}", dir.display(), written.join(", "));
     let refused = written.iter().filter(|w| w.contains(" REFUSED: ")).count();
     if !args.no_simulate {
-        let (runs, cycles) = simulate_cycle(model, &checked.trajectory, args, &dir)?;
-        let (value, text) = stroke_validation::validate(&stroke_validation::Inputs {
+        let inputs = stroke_validation::Inputs {
             model,
             cost: &cost,
             outcome: &outcome,
             cycle_settings: &settings.cycle,
             export_cycles: settings.export.cycles,
             optimized: &checked,
-            runs: &runs,
-            cycles,
-        })?;
-        let path = dir.join("stroke-torque.json");
-        super::write_file(&path, serde_json::to_string_pretty(&value)?.as_bytes())?;
-        print!("{text}");
-        println!("    -> {}", path.display());
+        };
+        physics(&inputs, &checked.trajectory, args, &dir)?;
     }
     if !args.no_report {
         super::report::report_line(&dir)?;
@@ -191,13 +185,15 @@ pub fn run(args: &RunCommand) -> Result<()> {
 }
 
 /// The physics check: the cycle played in the engine at each friction, `sim.json` written, the
-/// measured numbers printed beside the predicted ones. Returns the runs and their cycle count.
-fn simulate_cycle(
-    model: &crawlgait_core::kinematics::crawl_model::CrawlModel,
+/// measured numbers printed beside the predicted ones; and the optimization validated in physics
+/// (`stroke-torque.json`), its best nominal stroke's run beside the friction runs (two cores).
+fn physics(
+    inputs: &stroke_validation::Inputs<'_>,
     trajectory: &crawlgait_core::export::Trajectory,
     args: &RunCommand,
     dir: &std::path::Path,
-) -> Result<(Vec<crawlgait_sim::SimReport>, usize)> {
+) -> Result<()> {
+    let model = inputs.model;
     let (runs, cycles) = super::simulate::physics_settings(
         &args.physics,
         args.sim_friction.as_deref(),
@@ -205,15 +201,27 @@ fn simulate_cycle(
     )?;
     let motion = crawlgait_sim::Motion::from_trajectory(trajectory, &model.robot, "cycle.json")
         .context("making the cycle playable in the engine")?;
+    let nominal = stroke_validation::nominal_cycle(inputs);
+    let chosen = stroke_validation::validation_settings(&runs)
+        .context("the physics check has no run")?
+        .clone();
     let started = std::time::Instant::now();
-    let reports = super::simulate::simulate_all(&model.robot, &motion, &runs, cycles)?;
-    let file = crawlgait_sim::SimFile::new(reports);
+    let (reports, nominal_run) = rayon::join(
+        || super::simulate::simulate_all(&model.robot, &motion, &runs, cycles),
+        || match &nominal {
+            Ok(c) => stroke_validation::simulate_nominal(model, c, &chosen, cycles),
+            Err(e) => Err(anyhow::anyhow!("{e:#}")),
+        },
+    );
+    let file = crawlgait_sim::SimFile::new(reports?);
     let path = dir.join("sim.json");
     super::write_file(&path, serde_json::to_string_pretty(&file)?.as_bytes())?;
     println!(
-        "  physics check (rapier, {} cycles at {} frictions, {:.1} s): {} -> {}",
+        "  physics check (rapier, {} cycles at {} frictions, and the best nominal stroke's cycle \
+         at {}, {:.1} s): {} -> {}",
         cycles,
         file.runs.len(),
+        chosen.friction,
         started.elapsed().as_secs_f64(),
         if file.passed {
             "every condition holds"
@@ -227,5 +235,11 @@ fn simulate_cycle(
             println!("    {line}");
         }
     }
-    Ok((file.runs, cycles))
+    let (value, text) =
+        stroke_validation::validate(inputs, &nominal, nominal_run, &file.runs, cycles)?;
+    let path = dir.join("stroke-torque.json");
+    super::write_file(&path, serde_json::to_string_pretty(&value)?.as_bytes())?;
+    print!("{text}");
+    println!("    -> {}", path.display());
+    Ok(())
 }

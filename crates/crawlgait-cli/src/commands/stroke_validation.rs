@@ -131,7 +131,7 @@ fn row(
     (value, text, pair)
 }
 
-/// What [`validate`] needs of the run.
+/// What the validation needs of the run.
 pub struct Inputs<'a> {
     pub model: &'a CrawlModel,
     pub cost: &'a CostModel,
@@ -140,30 +140,97 @@ pub struct Inputs<'a> {
     pub export_cycles: usize,
     /// The optimized cycle, checked.
     pub optimized: &'a CheckedCycle,
-    /// The physics check's runs of the optimized cycle and their cycle count.
-    pub runs: &'a [SimReport],
-    pub cycles: usize,
 }
 
-/// Plays the best nominal stroke's cycle at the validation friction and compares both strokes'
-/// `J`, predicted and measured. Returns the JSON of `stroke-torque.json` and summary lines.
-pub fn validate(inputs: &Inputs<'_>) -> Result<(Value, String)> {
+/// The optimized cycle's stroke duration (s).
+fn stroke_duration(optimized: &CheckedCycle) -> Result<f64> {
+    optimized
+        .cycle
+        .segments
+        .iter()
+        .find(|s| s.name == STROKE_SEGMENT)
+        .map(|s| s.end_s - s.start_s)
+        .context("the optimized cycle has no stroke")
+}
+
+/// The best nominal stroke's cycle, checked. J is an integral over time: the nominal stroke is
+/// played on the optimized one's timing (its stroke and cycle durations), not slowed for its own
+/// torques, so that the two differ by their paths only.
+pub fn nominal_cycle(inputs: &Inputs<'_>) -> Result<CheckedCycle> {
+    let optimized = &inputs.optimized.cycle;
+    let nominal_settings = CycleSettings {
+        stroke_duration_s: Some(stroke_duration(inputs.optimized)?),
+        cycle_duration_s: Some(optimized.duration_s / optimized.cycles as f64),
+        respect_torque_limits: false,
+        ..inputs.cycle_settings.clone()
+    };
+    checked_cycle(
+        inputs.model,
+        &inputs.cost.parameterization,
+        &inputs.outcome.best_nominal.parameters,
+        &nominal_settings,
+        inputs.export_cycles,
+    )
+    .context("the best nominal stroke's cycle")
+}
+
+/// Of the physics check's runs, the one the comparison is made at: friction
+/// [`VALIDATION_FRICTION`] when it is played, else the first.
+pub fn validation_settings(runs: &[SimSettings]) -> Option<&SimSettings> {
+    runs.iter()
+        .find(|r| (r.friction - VALIDATION_FRICTION).abs() < 1e-12)
+        .or_else(|| runs.first())
+}
+
+/// The best nominal cycle played in the engine with `settings` for `cycles` cycles.
+pub fn simulate_nominal(
+    model: &CrawlModel,
+    nominal: &CheckedCycle,
+    settings: &SimSettings,
+    cycles: usize,
+) -> Result<SimReport> {
+    let motion = Motion::from_trajectory(&nominal.trajectory, &model.robot, "nominal cycle")
+        .context("making the best nominal cycle playable in the engine")?;
+    crawlgait_sim::simulate(
+        &model.robot,
+        &motion,
+        cycles,
+        settings,
+        &Conditions::default(),
+    )
+    .with_context(|| {
+        format!(
+            "simulating the best nominal cycle at friction {}",
+            settings.friction
+        )
+    })
+}
+
+/// Compares both strokes' `J`, predicted and measured: the optimized one from the physics
+/// check's `runs` (at the validation friction), the nominal one from its cycle and run. Returns
+/// the JSON of `stroke-torque.json` and summary lines.
+pub fn validate(
+    inputs: &Inputs<'_>,
+    nominal_checked: &Result<CheckedCycle>,
+    nominal_run: Result<SimReport>,
+    runs: &[SimReport],
+    cycles: usize,
+) -> Result<(Value, String)> {
     let Inputs {
         model,
         cost,
         outcome,
-        runs,
-        cycles,
         ..
     } = *inputs;
     let weights = SeedTorqueWeights::new(model, cost.settings.weights);
+    let settings: Vec<SimSettings> = runs.iter().map(|r| r.settings.clone()).collect();
+    let chosen = validation_settings(&settings).context("the physics check played no run")?;
     let optimized_run = runs
         .iter()
-        .find(|r| (r.settings.friction - VALIDATION_FRICTION).abs() < 1e-12)
-        .or_else(|| runs.first())
+        .find(|r| r.settings == *chosen)
         .context("the physics check played no run")?;
-    let settings: SimSettings = optimized_run.settings.clone();
     let nominal = &outcome.best_nominal;
+    let stroke_s = stroke_duration(inputs.optimized)?;
 
     let opt_report = &inputs.optimized.report;
     let optimized = row(
@@ -177,37 +244,10 @@ pub fn validate(inputs: &Inputs<'_>) -> Result<(Value, String)> {
         measured_stroke_integral(optimized_run, &weights),
         json!({ "joints": per_joint(&weights, inputs.optimized, Some(optimized_run)) }),
     );
-    let nominal_run = |checked: &CheckedCycle| -> Result<SimReport> {
-        let motion = Motion::from_trajectory(&checked.trajectory, &model.robot, "nominal cycle")
-            .context("making the best nominal cycle playable in the engine")?;
-        let report = crawlgait_sim::simulate(
-            &model.robot,
-            &motion,
-            cycles,
-            &settings,
-            &Conditions::default(),
-        )
-        .with_context(|| {
-            format!(
-                "simulating the best nominal cycle at friction {}",
-                settings.friction
-            )
-        })?;
-        Ok(report)
-    };
-    let nominal_checked = checked_cycle(
-        model,
-        &cost.parameterization,
-        &nominal.parameters,
-        inputs.cycle_settings,
-        inputs.export_cycles,
-    )
-    .context("the best nominal stroke's cycle");
     let mut joints = Value::Null;
-    let (predicted, measured) = match &nominal_checked {
+    let (predicted, measured) = match nominal_checked {
         Ok(c) => {
-            let run = nominal_run(c);
-            joints = per_joint(&weights, c, run.as_ref().ok());
+            joints = per_joint(&weights, c, nominal_run.as_ref().ok());
             (
                 predicted_stroke_integral(
                     &c.report.torque_joints,
@@ -215,7 +255,7 @@ pub fn validate(inputs: &Inputs<'_>) -> Result<(Value, String)> {
                     &weights,
                 )
                 .map_err(anyhow::Error::from),
-                run.and_then(|r| measured_stroke_integral(&r, &weights)),
+                nominal_run.and_then(|r| measured_stroke_integral(&r, &weights)),
             )
         }
         Err(e) => (Err(anyhow::anyhow!("{e:#}")), Err(anyhow::anyhow!("{e:#}"))),
@@ -236,10 +276,11 @@ pub fn validate(inputs: &Inputs<'_>) -> Result<(Value, String)> {
     );
     let cost_model_ratio = nominal.cost.torque_cost / outcome.optimized.cost.torque_cost;
     let mut value = json!({
+        "stroke_duration_s": stroke_s,
         "quantity": "integral over the stroke of sum_k w_k (tau_k_left^2 + tau_k_right^2) / 2 dt, \
                      per cycle, k = ankle, knee, hip and shoulder pitch",
         "weights": weights.weights,
-        "friction": settings.friction,
+        "friction": chosen.friction,
         "cycles": cycles,
         "optimized": optimized.0,
         "best_nominal": best_nominal.0,
@@ -248,7 +289,7 @@ pub fn validate(inputs: &Inputs<'_>) -> Result<(Value, String)> {
     let mut text = format!(
         "  the optimization in physics (friction {}, {} cycles): stroke integral of sum w tau^2 \
          per cycle\n",
-        settings.friction, cycles
+        chosen.friction, cycles
     );
     text += &optimized.1;
     text += &best_nominal.1;

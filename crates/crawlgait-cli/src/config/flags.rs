@@ -40,6 +40,8 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("lift-clearance", "cycle.lift_clearance_m"),
     ("min-segment", "cycle.min_segment_s"),
     ("respect-velocity-limits", "cycle.respect_velocity_limits"),
+    ("respect-torque-limits", "cycle.respect_torque_limits"),
+    ("max-height", "cycle.max_height_m"),
     ("formats", "export.formats"),
     ("cycles", "export.cycles"),
 ];
@@ -205,6 +207,12 @@ impl RunConfig {
             "cycle.respect_velocity_limits",
             c.respect_velocity_limits
         );
+        take!(
+            f.respect_torque_limits,
+            "cycle.respect_torque_limits",
+            c.respect_torque_limits
+        );
+        take!(f.max_height, "cycle.max_height_m", c.max_height_m);
         if let Some(spec) = &f.formats {
             self.export.formats = spec
                 .split(',')

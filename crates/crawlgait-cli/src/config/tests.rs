@@ -111,6 +111,8 @@ fn sample_value(flag: &str) -> &'static str {
         "min-segment" => "0.4",
         "step-length" => "0.09",
         "respect-velocity-limits" => "false",
+        "respect-torque-limits" => "false",
+        "max-height" => "0.25",
         "formats" => "json,csv",
         "cycles" => "2",
         other => panic!("no sample value for --{other}: add one"),

@@ -44,8 +44,9 @@
 //! `s(u) = 10u^3 - 15u^4 + 6u^5` (`t = T s(u)`): the statics are quasi-static, so the warp keeps
 //! the poses and their torques. The cycle duration defaults to `D / target_speed_m_s`; the
 //! segments other than the stroke share what remains (legs forward 20 %, arms forward 25 %,
-//! raise 30 %, set down 25 %, at least `min_segment_s` each). A segment in which a joint would exceed its URDF velocity limit
-//! is slowed to the slowest necessary duration (reported in [`Cycle::segments`]).
+//! raise 30 %, set down 25 %, at least `min_segment_s` each). A segment in which a joint would
+//! exceed its URDF velocity limit is slowed to the slowest necessary duration, and then one whose
+//! torques with inertia would exceed the effort limits (both reported in [`Cycle::segments`]).
 
 mod body_state;
 mod contacts;
@@ -105,6 +106,14 @@ pub struct CycleSettings {
     pub min_segment_s: f64,
     /// Whether to slow a segment whose joints would exceed their velocity limits (default true).
     pub respect_velocity_limits: bool,
+    /// Whether to slow a segment whose torques with inertia (the checks' model, on the planned
+    /// contacts) would exceed the effort limits: default true.
+    pub respect_torque_limits: bool,
+    /// The height the resting poses' highest point should stay within (m): of the resting
+    /// poses, those within it are preferred (the lowest are not sought: the choice among them
+    /// is unchanged). Default 0.22, issue #12's profile limit for the Nao; a robot too tall for
+    /// it keeps the choice it had.
+    pub max_height_m: f64,
 }
 
 impl Default for CycleSettings {
@@ -117,6 +126,8 @@ impl Default for CycleSettings {
             lift_clearance_m: 0.02,
             min_segment_s: 0.3,
             respect_velocity_limits: true,
+            respect_torque_limits: true,
+            max_height_m: 0.22,
         }
     }
 }
@@ -143,6 +154,7 @@ impl CycleSettings {
         positive("rate_hz", self.rate_hz)?;
         positive("lift_clearance_m", self.lift_clearance_m)?;
         positive("min_segment_s", self.min_segment_s)?;
+        positive("max_height_m", self.max_height_m)?;
         Ok(())
     }
 }
@@ -160,6 +172,10 @@ pub struct SegmentSpan {
     pub end_s: f64,
     /// How much it was slowed to respect the joint velocity limits (1 = not slowed).
     pub velocity_slowdown: f64,
+    /// How much it was slowed, besides, to keep its torques with inertia within the effort
+    /// limits (1 = not slowed; see [`CycleSettings::respect_torque_limits`]).
+    #[serde(default = "one")]
+    pub torque_slowdown: f64,
     /// The largest joint speed over the segment as a fraction of the joint's limit (finite
     /// differences between frames).
     pub peak_velocity_fraction: f64,
@@ -184,6 +200,57 @@ pub struct Cycle {
     pub limit_violations: Vec<(String, String, f64)>,
     /// The lowest point of the collision shapes over the cycle (m; below 0 is in the floor).
     pub lowest_point_m: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The share of the effort limits a segment slowed for its torques aims at.
+const TORQUE_TARGET: f64 = 0.95;
+/// The slowdown per round of a segment with a frame its planned contacts carry at rest only.
+const INERTIA_INFEASIBLE_SLOWDOWN: f64 = 1.25;
+
+/// Per segment, the factor its duration must grow by so that its torques with inertia stay within
+/// [`TORQUE_TARGET`] of the effort limits, from the frames' checks (1 when they do). Inertial
+/// torques of a rest-to-rest segment scale with 1 / duration^2, so with the largest quasi-static
+/// share `q` and the largest inertial share `i` of the segment's frames (|tau - tau_qs| / limit;
+/// a bound, by the triangle inequality) the factor is `sqrt(i / (TORQUE_TARGET - q))`. Only the
+/// frames carried by their planned contacts count (the others' figures are not the plan's), and
+/// a segment whose quasi-static torques alone reach the target is left alone: time cannot help.
+/// In a segment whose every frame its planned contacts carry at rest, a frame they cannot carry
+/// with its inertia (the friction cones or the unilateral contacts fail) slows the segment by
+/// [`INERTIA_INFEASIBLE_SLOWDOWN`] a round (a segment they cannot carry at rest, `arms_forward`
+/// on the Nao, is not a matter of time).
+fn torque_slowdowns(model: &CrawlModel, frames: &[MotionFrame]) -> Result<[f64; SEGMENTS]> {
+    use super::checks::{CheckSettings, TorqueModel, check_motion};
+    let report = check_motion(&model.robot, frames, &CheckSettings::default())?;
+    let mut factors = [1.0; SEGMENTS];
+    for (k, factor) in factors.iter_mut().enumerate() {
+        let mut peak: f64 = 0.0;
+        let mut quasi_static: f64 = 0.0;
+        let mut inertial: f64 = 0.0;
+        let segment = || {
+            report
+                .frame_torques
+                .iter()
+                .filter(|f| f.segment == SEGMENT_NAMES[k])
+        };
+        let at_rest = segment().all(|f| f.quasi_static_torque_nm.is_some());
+        if at_rest && segment().any(|f| !f.planned_contacts_feasible) {
+            *factor = INERTIA_INFEASIBLE_SLOWDOWN;
+        }
+        for f in segment().filter(|f| f.model == TorqueModel::PlannedContacts) {
+            peak = peak.max(f.peak_ratio);
+            quasi_static = quasi_static.max(f.quasi_static_peak_ratio.unwrap_or(0.0));
+            inertial = inertial.max(f.inertial_ratio.unwrap_or(0.0));
+        }
+        if peak > 1.0 && quasi_static < TORQUE_TARGET {
+            let needed = (inertial / (TORQUE_TARGET - quasi_static)).sqrt() * 1.02;
+            *factor = factor.max(needed);
+        }
+    }
+    Ok(factors)
 }
 
 /// The rest-to-rest quintic `10u^3 - 15u^4 + 6u^5` on `u` clamped to [0, 1].
@@ -258,6 +325,7 @@ fn plan(
         extension[2],
         toward_compression * RAISE_ALPHA_SPAN_RAD,
         RestingChoice::Rearmost,
+        settings.max_height_m,
     )?
     .parameters;
     let rest_b = resting_pose(
@@ -267,6 +335,7 @@ fn plan(
         compression[2],
         -toward_compression * SET_DOWN_ALPHA_SPAN_RAD,
         RestingChoice::Foremost,
+        settings.max_height_m,
     )?;
     let (rest_b, rest_b_support) = (rest_b.parameters, rest_b.support);
     let (planar_a, _) = closed_chain_configuration(model, ws, rest_a, 0.0, &mut q)?;
@@ -588,6 +657,22 @@ pub fn build_cycle(
             }
         }
     }
+    let mut torque_slowdown = [1.0; SEGMENTS];
+    if settings.respect_torque_limits {
+        for _ in 0..4 {
+            let factors = torque_slowdowns(model, &frames)?;
+            if factors.iter().all(|&f| f <= 1.0) {
+                break;
+            }
+            for k in 0..SEGMENTS {
+                durations[k] *= factors[k];
+                torque_slowdown[k] *= factors[k];
+            }
+            counts = frame_counts(&durations, settings.rate_hz)?;
+            frames = sample(model, &mut ws, &plan, settings, counts)?;
+            peaks = peak_velocity_fractions(&model.robot, &frames, counts);
+        }
+    }
     let dt = 1.0 / settings.rate_hz;
     let mut segments = Vec::with_capacity(SEGMENTS);
     let mut start = 0usize;
@@ -598,6 +683,7 @@ pub fn build_cycle(
             start_s: start as f64 * dt,
             end_s: (start + counts[k]) as f64 * dt,
             velocity_slowdown: slowdown[k],
+            torque_slowdown: torque_slowdown[k],
             peak_velocity_fraction: peaks[k],
         });
         start += counts[k];

@@ -55,11 +55,15 @@ pub(crate) struct RestingPose {
     pub support: usize,
     /// The mean x of that set's points, toes at x = 0 (m).
     pub contact_x_m: f64,
+    /// The highest point of the collision shapes (m).
+    pub highest_m: f64,
 }
 
 /// What a candidate pose scores: trunk height, other shapes' lowest point, limit excess.
 struct Heights {
     trunk: f64,
+    /// The highest point of every shape.
+    highest: f64,
     /// Per support set: the height of its highest point (m) and the mean x of its points.
     supports: Vec<(f64, f64)>,
     others: f64,
@@ -103,6 +107,7 @@ impl Evaluator<'_> {
                 (high, x)
             })
             .collect();
+        let (_, highest) = collision_height_range_of(robot, &self.ws, |_| true);
         let excess = super::paths::max_limit_excess(self.model, &self.q);
         let margin = self
             .moving
@@ -114,6 +119,7 @@ impl Evaluator<'_> {
             .fold(f64::INFINITY, f64::min);
         Some(Heights {
             trunk,
+            highest,
             supports,
             others,
             excess,
@@ -230,6 +236,7 @@ fn refine(
         score: (h.others / CLEARANCE_SCALE_M).min(h.margin / MARGIN_SCALE_RAD),
         support,
         contact_x_m: h.supports[support].1,
+        highest_m: h.highest,
     })
 }
 
@@ -244,7 +251,8 @@ pub(crate) enum RestingChoice {
 
 /// The resting pose for alphas from `alpha` to `alpha + span` (rad; either sign), in 1 deg
 /// steps: of the poses whose [`RestingPose::score`] is at least [`MIN_SCORE`], the rearmost or
-/// foremost. Errors when there is none: the message says where it looked.
+/// foremost of those whose highest point is at most `max_height_m`, or of all when none is.
+/// Errors when there is none: the message says where it looked.
 pub(crate) fn resting_pose(
     model: &CrawlModel,
     supports: &[Vec<(usize, f64)>],
@@ -252,6 +260,7 @@ pub(crate) fn resting_pose(
     alpha: f64,
     span: f64,
     choice: RestingChoice,
+    max_height_m: f64,
 ) -> Result<RestingPose> {
     let trunk_bodies = trunk_bodies(model);
     let contact_bodies = contact_bodies(model);
@@ -283,9 +292,14 @@ pub(crate) fn resting_pose(
         RestingChoice::Rearmost => -p.contact_x_m,
         RestingChoice::Foremost => p.contact_x_m,
     };
-    let best = poses
+    let admissible: Vec<&RestingPose> = poses
         .iter()
         .filter(|p| p.score >= MIN_SCORE && allowed_supports.contains(&p.support))
+        .collect();
+    let low_enough = admissible.iter().any(|p| p.highest_m <= max_height_m);
+    let best = admissible
+        .into_iter()
+        .filter(|p| !low_enough || p.highest_m <= max_height_m)
         .max_by(|a, b| key(a).total_cmp(&key(b)));
     if let Some(pose) = best {
         return Ok(*pose);
@@ -339,6 +353,7 @@ mod tests {
                 deg_to_rad(alpha_deg),
                 deg_to_rad(span_deg),
                 choice,
+                f64::INFINITY,
             )
             .unwrap();
             let mut q = vec![0.0; model.robot.nq()];
@@ -378,6 +393,7 @@ mod tests {
             deg_to_rad(-60.0),
             deg_to_rad(2.0),
             RestingChoice::Foremost,
+            f64::INFINITY,
         );
         assert!(matches!(result, Err(Error::Solver { .. })), "{result:?}");
     }
