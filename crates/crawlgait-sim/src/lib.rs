@@ -21,5 +21,5 @@ pub use error::{Result, SimError};
 pub use motion::Motion;
 pub use report::{SimFile, SimReport};
 pub use settings::{ServoSettings, SimSettings};
-pub use simulate::{Conditions, simulate};
+pub use simulate::{Conditions, simulate, simulate_with_progress};
 pub use world::RobotWorld;

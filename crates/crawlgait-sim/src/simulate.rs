@@ -129,6 +129,19 @@ pub fn simulate(
     settings: &SimSettings,
     conditions: &Conditions,
 ) -> Result<SimReport> {
+    simulate_with_progress(model, motion, cycles, settings, conditions, &|| {})
+}
+
+/// [`simulate`], calling `cycle_done` each time a cycle has been played (`cycles` times in all,
+/// for a progress bar).
+pub fn simulate_with_progress(
+    model: &RobotModel,
+    motion: &Motion,
+    cycles: usize,
+    settings: &SimSettings,
+    conditions: &Conditions,
+    cycle_done: &dyn Fn(),
+) -> Result<SimReport> {
     let started = Instant::now();
     settings.validate()?;
     if !(1..=10_000).contains(&cycles) {
@@ -225,9 +238,14 @@ pub fn simulate(
         path.roll_rad.push(a.roll_rad);
     };
 
+    let mut cycles_reported = 0;
     for k in 0..=play_steps {
         let t = k as f64 * dt;
         let cycle = ((t / period).floor() as usize).min(cycles - 1);
+        while cycles_reported < cycle {
+            cycle_done();
+            cycles_reported += 1;
+        }
         let t_in = t - cycle as f64 * period;
         world.joint_positions(&mut q);
 
@@ -331,6 +349,10 @@ pub fn simulate(
     }
     if let Some(s) = current_segment {
         close_segment(&mut segs[s]);
+    }
+    while cycles_reported < cycles {
+        cycle_done();
+        cycles_reported += 1;
     }
 
     // Per-cycle progress.

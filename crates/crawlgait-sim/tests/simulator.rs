@@ -1,5 +1,6 @@
 //! The simulator tested as a simulator: free fall, a pendulum's torque at rest, the prone Nao
-//! at rest on a closed-chain pose, and the same bits for the same inputs.
+//! at rest on a closed-chain pose, the same bits for the same inputs, and the played cycles
+//! reported for a progress bar.
 
 use crawlgait_core::gait::checks::floor_supports::floor_points;
 use crawlgait_core::kinematics::center_of_mass::center_of_mass;
@@ -231,4 +232,38 @@ fn the_same_inputs_give_the_same_bits() {
     );
     assert_eq!(a.1, b.1);
     assert_eq!(a.2, b.2);
+}
+
+/// `simulate_with_progress` reports each played cycle once, in order, and measures as many.
+#[test]
+fn every_played_cycle_is_reported_once() {
+    use crawlgait_core::gait::cycle::{CycleSettings, build_cycle};
+    use crawlgait_core::gait::spline::{GaitParameterization, Parameterization, Seed12};
+    use crawlgait_core::units::deg_to_rad;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let (model, _) = CrawlModel::nao().unwrap();
+    let p = GaitParameterization::Seed12(Seed12 {
+        alpha_start_rad: deg_to_rad(-45.0),
+        alpha_end_rad: deg_to_rad(-88.0),
+        ..Seed12::default()
+    });
+    let params = p.nominal_parameters(deg_to_rad(-2.5), deg_to_rad(-30.0));
+    let cycle = build_cycle(&model, &p, &params, &CycleSettings::default()).unwrap();
+    let trajectory = cycle.trajectory(&model.robot).unwrap();
+    let motion = crawlgait_sim::Motion::from_trajectory(&trajectory, &model.robot, "test").unwrap();
+    let done = AtomicUsize::new(0);
+    let report = crawlgait_sim::simulate_with_progress(
+        &model.robot,
+        &motion,
+        2,
+        &SimSettings::default(),
+        &crawlgait_sim::Conditions::default(),
+        &|| {
+            done.fetch_add(1, Ordering::Relaxed);
+        },
+    )
+    .unwrap();
+    assert_eq!(done.load(Ordering::Relaxed), 2);
+    assert_eq!(report.cycles, 2);
+    assert_eq!(report.summary.forward_each_cycle_m.len(), 2);
 }

@@ -206,13 +206,15 @@ fn physics(
         .context("the physics check has no run")?
         .clone();
     let started = std::time::Instant::now();
+    let bar = super::simulate::cycles_bar((runs.len() + 1) * cycles);
     let (reports, nominal_run) = rayon::join(
-        || super::simulate::simulate_all(&model.robot, &motion, &runs, cycles),
+        || super::simulate::simulate_all(&model.robot, &motion, &runs, cycles, &bar),
         || match &nominal {
-            Ok(c) => stroke_validation::simulate_nominal(model, c, &chosen, cycles),
+            Ok(c) => stroke_validation::simulate_nominal(model, c, &chosen, cycles, &bar),
             Err(e) => Err(anyhow::anyhow!("{e:#}")),
         },
     );
+    bar.finish_and_clear();
     let file = crawlgait_sim::SimFile::new(reports?);
     let path = dir.join("sim.json");
     super::write_file(&path, serde_json::to_string_pretty(&file)?.as_bytes())?;

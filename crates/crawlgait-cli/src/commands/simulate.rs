@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result, bail};
 use crawlgait_core::model::RobotModel;
-use crawlgait_sim::{Conditions, Motion, SimFile, SimReport, SimSettings, simulate};
+use crawlgait_sim::{Conditions, Motion, SimFile, SimReport, SimSettings, simulate_with_progress};
 use rayon::prelude::*;
 
 use super::{load_robot, write_file};
@@ -58,17 +58,27 @@ pub fn physics_settings(
     Ok((runs, cycles))
 }
 
-/// Simulates `motion` once per settings, in parallel.
+/// A progress bar over `total` simulated cycles (hidden off a terminal or with `--quiet`).
+pub fn cycles_bar(total: usize) -> indicatif::ProgressBar {
+    crate::progress::bar(
+        total as u64,
+        "simulating {bar:40} {pos}/{len} cycles {elapsed} (about {eta} left)",
+        false,
+    )
+}
+
+/// Simulates `motion` once per settings, in parallel, each played cycle a step of `bar`.
 pub fn simulate_all(
     robot: &RobotModel,
     motion: &Motion,
     runs: &[SimSettings],
     cycles: usize,
+    bar: &indicatif::ProgressBar,
 ) -> Result<Vec<SimReport>> {
     let conditions = Conditions::default();
     runs.par_iter()
         .map(|s| {
-            simulate(robot, motion, cycles, s, &conditions)
+            simulate_with_progress(robot, motion, cycles, s, &conditions, &|| bar.inc(1))
                 .with_context(|| format!("simulating {} at friction {}", motion.source, s.friction))
         })
         .collect()
@@ -126,8 +136,10 @@ pub fn run(args: &SimulateCommand) -> Result<()> {
     let robot = load_robot(&args.robot.robot)?;
     let motion = Motion::read(&args.motion, &robot)
         .with_context(|| format!("reading motion file {:?}", args.motion))?;
-    let reports = simulate_all(&robot, &motion, &runs, cycles)?;
-    let file = SimFile::new(reports);
+    let bar = cycles_bar(runs.len() * cycles);
+    let reports = simulate_all(&robot, &motion, &runs, cycles, &bar);
+    bar.finish_and_clear();
+    let file = SimFile::new(reports?);
     let json = serde_json::to_string_pretty(&file).context("encoding the measurements")?;
     if let Some(out) = &args.out {
         write_file(out, json.as_bytes())?;

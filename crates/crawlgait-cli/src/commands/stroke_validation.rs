@@ -182,21 +182,24 @@ pub fn validation_settings(runs: &[SimSettings]) -> Option<&SimSettings> {
         .or_else(|| runs.first())
 }
 
-/// The best nominal cycle played in the engine with `settings` for `cycles` cycles.
+/// The best nominal cycle played in the engine with `settings` for `cycles` cycles, each a step
+/// of `bar`.
 pub fn simulate_nominal(
     model: &CrawlModel,
     nominal: &CheckedCycle,
     settings: &SimSettings,
     cycles: usize,
+    bar: &indicatif::ProgressBar,
 ) -> Result<SimReport> {
     let motion = Motion::from_trajectory(&nominal.trajectory, &model.robot, "nominal cycle")
         .context("making the best nominal cycle playable in the engine")?;
-    crawlgait_sim::simulate(
+    crawlgait_sim::simulate_with_progress(
         &model.robot,
         &motion,
         cycles,
         settings,
         &Conditions::default(),
+        &|| bar.inc(1),
     )
     .with_context(|| {
         format!(
