@@ -234,20 +234,34 @@ pub fn hip_floor_contact_height(model: &CrawlModel) -> f64 {
     if lowest.is_finite() { -lowest } else { 0.0 }
 }
 
-/// The seed's four torque joints in `table`: the left side if present, else the right.
-fn seed_torque_joints(table: &TorqueTable) -> Result<[String; 4]> {
-    for side in ["L", "R"] {
-        let names =
-            ["AnklePitch", "KneePitch", "HipPitch", "ShoulderPitch"].map(|j| format!("{side}{j}"));
+/// The seed's four torque joints in `table`, from the profile: the left side if present, else the
+/// right.
+fn seed_torque_joints(model: &CrawlModel, table: &TorqueTable) -> Result<[String; 4]> {
+    // The profile's planar joints (ankle, knee, hip, shoulder pitch), the left side first, as
+    // the seed's cost weighs one side; the right side when the table lacks the left.
+    let robot = &model.robot;
+    for side in 0..2 {
+        let names = model
+            .joints
+            .planar
+            .map(|sides| robot.joints()[sides[side]].name.clone());
         if names.iter().all(|n| table.torque_names.contains(n)) {
             return Ok(names);
         }
     }
+    let wanted: Vec<String> = model
+        .joints
+        .planar
+        .iter()
+        .map(|sides| robot.joints()[sides[0]].name.clone())
+        .collect();
     Err(Error::FileFormat {
         path: table.source.clone(),
         line: 0,
         message: format!(
-            "the table has no ankle, knee, hip and shoulder pitch torque columns (it has {})",
+            "the table has no torque columns for the profile's ankle, knee, hip and shoulder \
+             pitch joints ({}, or the right side's; it has {})",
+            wanted.join(", "),
             table.torque_names.join(", ")
         ),
     })
@@ -263,7 +277,7 @@ impl CostModel {
     ) -> Result<Self> {
         settings.validate()?;
         parameterization.validate()?;
-        let torque_joints = seed_torque_joints(table)?;
+        let torque_joints = seed_torque_joints(model, table)?;
         let columns: Vec<usize> = torque_joints
             .iter()
             .map(|n| table.torque_index(n))

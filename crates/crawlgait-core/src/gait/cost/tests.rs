@@ -290,3 +290,31 @@ proptest! {
         assert_paths_agree(cost, &params);
     }
 }
+
+/// The cost's torque joints come from the profile's planar joints (the left side, else the
+/// right); a table without either side's columns is refused, naming the joints the profile wants.
+#[test]
+fn the_torque_joints_are_the_profiles() {
+    let (model, _) = CrawlModel::nao().unwrap();
+    let parameterization = GaitParameterization::Seed12(Seed12::default());
+    let cost = &costs()[0];
+    assert_eq!(
+        cost.torque_joints,
+        ["LAnklePitch", "LKneePitch", "LHipPitch", "LShoulderPitch"].map(String::from)
+    );
+    let mut right = table_with_a_hole();
+    right.torque_names = ["RAnklePitch", "RKneePitch", "RHipPitch", "RShoulderPitch"]
+        .map(String::from)
+        .to_vec();
+    let on_right = CostModel::new(&model, &right, parameterization, CostSettings::default());
+    assert_eq!(on_right.unwrap().torque_joints[3], "RShoulderPitch");
+    let mut neither = table_with_a_hole();
+    neither.torque_names = ["A", "B", "C", "D"].map(String::from).to_vec();
+    let err = CostModel::new(&model, &neither, parameterization, CostSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("LAnklePitch, LKneePitch, LHipPitch, LShoulderPitch") && err.contains("A, B"),
+        "{err}"
+    );
+}
