@@ -25,13 +25,8 @@ pub const VALIDATION_FRICTION: f64 = 0.7;
 /// The measured `J` of a run: each joint's torque-squared integral per cycle over the stroke
 /// segments, combined with the seed's weights, per stroke.
 pub fn measured_stroke_integral(report: &SimReport, weights: &SeedTorqueWeights) -> Result<f64> {
-    let strokes: Vec<_> = report
-        .segments
-        .iter()
-        .filter(|s| s.name == STROKE_SEGMENT)
-        .collect();
     anyhow::ensure!(
-        !strokes.is_empty(),
+        report.segments.iter().any(|s| s.name == STROKE_SEGMENT),
         "the simulated motion {} has no {STROKE_SEGMENT:?} segment",
         report.motion
     );
@@ -42,22 +37,20 @@ pub fn measured_stroke_integral(report: &SimReport, weights: &SeedTorqueWeights)
     )
 }
 
-/// The measured torque-squared integral per cycle over the stroke of one joint.
+/// The measured torque-squared integral per cycle over the stroke of one joint (the mean over
+/// the motion's stroke segments); `None` without a stroke or without the joint.
 fn measured_joint(report: &SimReport, name: &str) -> Option<f64> {
-    let strokes: Vec<_> = report
-        .segments
-        .iter()
-        .filter(|s| s.name == STROKE_SEGMENT)
-        .collect();
     let mut sum = 0.0;
-    for s in &strokes {
+    let mut strokes = 0;
+    for s in report.segments.iter().filter(|s| s.name == STROKE_SEGMENT) {
         sum += s
             .joints
             .iter()
             .find(|j| j.joint == name)?
             .torque_squared_integral_per_cycle_n2m2s;
+        strokes += 1;
     }
-    (!strokes.is_empty()).then(|| sum / strokes.len() as f64)
+    (strokes > 0).then(|| sum / f64::from(strokes))
 }
 
 /// Per joint of `J`: its weight, predicted and measured integral (null where unknown).
@@ -178,8 +171,12 @@ pub fn nominal_cycle(inputs: &Inputs<'_>) -> Result<CheckedCycle> {
 /// [`VALIDATION_FRICTION`] when it is played, else the first.
 pub fn validation_settings(runs: &[SimSettings]) -> Option<&SimSettings> {
     runs.iter()
-        .find(|r| (r.friction - VALIDATION_FRICTION).abs() < 1e-12)
+        .find(|r| is_validation_friction(r))
         .or_else(|| runs.first())
+}
+
+fn is_validation_friction(settings: &SimSettings) -> bool {
+    (settings.friction - VALIDATION_FRICTION).abs() < 1e-12
 }
 
 /// The best nominal cycle played in the engine with `settings` for `cycles` cycles, each a step
@@ -226,12 +223,12 @@ pub fn validate(
         ..
     } = *inputs;
     let weights = SeedTorqueWeights::new(model, cost.settings.weights);
-    let settings: Vec<SimSettings> = runs.iter().map(|r| r.settings.clone()).collect();
-    let chosen = validation_settings(&settings).context("the physics check played no run")?;
     let optimized_run = runs
         .iter()
-        .find(|r| r.settings == *chosen)
+        .find(|r| is_validation_friction(&r.settings))
+        .or_else(|| runs.first())
         .context("the physics check played no run")?;
+    let chosen = &optimized_run.settings;
     let nominal = &outcome.best_nominal;
     let stroke_s = stroke_duration(inputs.optimized)?;
 
