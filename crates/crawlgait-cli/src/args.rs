@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::config::ElbowDistanceSetting;
+
 /// Design, optimize, check and export "Projected Profile" crawl gaits for humanoid robots.
 #[derive(Debug, Parser)]
 #[command(name = "crawlgait", version, about, long_about = None)]
@@ -247,11 +249,12 @@ pub struct RunCommand {
     /// embedded Nao; required when --robot is a URDF path.
     #[arg(long, value_name = "nao|PATH.toml")]
     pub profile: Option<String>,
-    /// Horizontal toe-to-elbow distance d_e in metres (default: the middle of the interval over
-    /// which every Table 1 pose closes with its joints above the floor; see `crawlgait pose`
-    /// for the body's clearance there).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub elbow_distance: Option<f64>,
+    /// Horizontal toe-to-elbow distance d_e in metres, `auto` (the default): searched with the
+    /// gait, each candidate with its own table, or `middle`: the middle of the interval over
+    /// which every Table 1 pose closes with its joints above the floor (see `crawlgait pose` for
+    /// the body's clearance there).
+    #[arg(long, value_name = "M|auto|middle", allow_negative_numbers = true)]
+    pub elbow_distance: Option<ElbowDistanceSetting>,
     /// Grid and statics.
     #[command(flatten)]
     pub table: TableArgs,
@@ -387,9 +390,11 @@ pub struct CrawlModelChoice {
     /// Horizontal toe-to-elbow distance d_e in metres. Default: the middle of the interval over
     /// which every pose of the Table 1 grid (theta3 -5..45, theta4 -30..15, alpha -90..-30 deg,
     /// step 2.5) closes with its joints above the floor (no d_e keeps every collision shape out
-    /// of the floor: `crawlgait pose` says how deep).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub elbow_distance: Option<f64>,
+    /// of the floor: `crawlgait pose` says how deep); `middle` says so explicitly. `optimize`
+    /// also takes `auto`: the distance searched with the gait, each candidate with its own table
+    /// (the default of `crawlgait run`).
+    #[arg(long, value_name = "M|middle", allow_negative_numbers = true)]
+    pub elbow_distance: Option<ElbowDistanceSetting>,
 }
 
 /// The closed-chain pose parameters, in degrees.

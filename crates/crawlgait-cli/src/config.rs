@@ -50,9 +50,86 @@ pub struct RobotSection {
     pub robot: String,
     /// `nao` or a path to a profile TOML file; unset: `nao` for the embedded Nao.
     pub profile: Option<String>,
-    /// Horizontal toe-to-elbow distance d_e (m); unset: the middle of the interval over which
-    /// the whole Table 1 grid is reachable.
-    pub elbow_distance_m: Option<f64>,
+    /// Horizontal toe-to-elbow distance d_e (m); `"auto"` (the default of `run`): searched with
+    /// the gait, each candidate with its own table (see `commands::elbow_search`); `"middle"`:
+    /// the middle of the interval over which the whole Table 1 grid is reachable (the default of
+    /// the other commands). Unset: `auto`.
+    pub elbow_distance_m: Option<ElbowDistanceSetting>,
+}
+
+/// `--elbow-distance` and `robot.elbow_distance_m`: metres, `auto` or `middle`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ElbowDistanceSetting {
+    /// This distance (m).
+    Metres(f64),
+    /// Searched with the gait by `optimize` and `run`.
+    Auto,
+    /// The middle of the interval over which every Table 1 pose closes with its joints above
+    /// the floor.
+    Middle,
+}
+
+impl ElbowDistanceSetting {
+    /// The distance when given in metres.
+    pub fn metres(self) -> Option<f64> {
+        match self {
+            Self::Metres(d) => Some(d),
+            Self::Auto | Self::Middle => None,
+        }
+    }
+}
+
+impl std::str::FromStr for ElbowDistanceSetting {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        if s.trim().eq_ignore_ascii_case("auto") {
+            return Ok(Self::Auto);
+        }
+        s.trim()
+            .parse::<f64>()
+            .map(Self::Metres)
+            .map_err(|_| format!("{s:?} is neither a distance in metres nor auto"))
+    }
+}
+
+impl std::fmt::Display for ElbowDistanceSetting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Metres(d) => write!(f, "{d}"),
+            Self::Auto => f.write_str("auto"),
+            Self::Middle => f.write_str("middle"),
+        }
+    }
+}
+
+impl Serialize for ElbowDistanceSetting {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Self::Metres(d) => s.serialize_f64(*d),
+            Self::Auto => s.serialize_str("auto"),
+            Self::Middle => s.serialize_str("middle"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ElbowDistanceSetting {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(f64),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(v) => Ok(Self::Metres(v)),
+            Raw::Text(t) if t.eq_ignore_ascii_case("auto") => Ok(Self::Auto),
+            Raw::Text(t) if t.eq_ignore_ascii_case("middle") => Ok(Self::Middle),
+            Raw::Text(t) => Err(serde::de::Error::custom(format!(
+                "{t:?} is neither a distance in metres nor \"auto\" or \"middle\""
+            ))),
+        }
+    }
 }
 
 impl Default for RobotSection {

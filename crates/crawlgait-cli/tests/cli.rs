@@ -492,6 +492,11 @@ fn optimize_json_reports_torque_cost_and_violations_apart_and_writes_the_gait() 
 /// joint by name, its indicators consistent with the exact re-check, and its first pose the
 /// one `crawlgait pose` gives for the same angles.
 fn check_sampled_trajectory(outcome: &Value) {
+    check_sampled_trajectory_at(outcome, None);
+}
+
+/// [`check_sampled_trajectory`] at a given elbow distance (m) instead of the default.
+fn check_sampled_trajectory_at(outcome: &Value, elbow_distance: Option<f64>) {
     let t = &outcome["trajectory"];
     let column = |name: &str| -> Vec<f64> {
         t[name]
@@ -534,9 +539,14 @@ fn check_sampled_trajectory(outcome: &Value) {
     // The first pose, posed on its own.
     let deg = |rad: f64| format!("{}", rad.to_degrees());
     let (t3, t4, a) = (deg(theta3[0]), deg(theta4[0]), deg(alpha[0]));
-    let alone = json(&succeed(&[
+    let mut args = vec![
         "pose", "--json", "--theta3", &t3, "--theta4", &t4, "--alpha", &a,
-    ]));
+    ];
+    let d = elbow_distance.map(|d| format!("{d}"));
+    if let Some(d) = &d {
+        args.extend(["--elbow-distance", d.as_str()]);
+    }
+    let alone = json(&succeed(&args));
     for (k, name) in names.iter().enumerate() {
         assert_abs_diff_eq!(
             number(&poses[0]["joints_rad"][k]),
@@ -548,6 +558,196 @@ fn check_sampled_trajectory(outcome: &Value) {
         number(&poses[0]["hip_height_m"]),
         number(&alone["hip_height_m"]),
         epsilon = 1e-9
+    );
+}
+
+#[test]
+fn optimize_searches_the_elbow_distance_with_the_gait() {
+    let scratch = Scratch::new("optimize-auto");
+    let out = scratch.path("gait.json");
+    let outcome = optimize_json(&["--elbow-distance", "auto", "--out", s(&out)]);
+    let search = &outcome["elbow_distance_search"];
+    let chosen = number(&search["chosen_elbow_distance_m"]);
+    assert_eq!(
+        outcome["elbow_distance_m"],
+        search["chosen_elbow_distance_m"]
+    );
+    // The reference is the default distance, as `pose` chooses it.
+    let pose = pose_json(&[]);
+    assert_eq!(search["default_elbow_distance_m"], pose["elbow_distance_m"]);
+    let [lo, hi] = [0, 1].map(|i| number(&search["interval_m"][i]));
+    let step = number(&search["step_m"]);
+    let candidates = search["candidates"].as_array().unwrap();
+    assert!(candidates.len() >= 2, "{search}");
+    assert!(candidates.len() <= search["lattice_candidates"].as_u64().unwrap() as usize);
+    let distances: Vec<f64> = candidates
+        .iter()
+        .map(|c| number(&c["elbow_distance_m"]))
+        .collect();
+    for d in &distances {
+        assert!(
+            *d >= lo - 1e-12 && *d <= hi + 1e-12,
+            "{d} outside [{lo}, {hi}]"
+        );
+        let k = d / step;
+        assert!(
+            (k - k.round()).abs() < 1e-6,
+            "{d} is not a multiple of {step}"
+        );
+    }
+    assert!(distances.windows(2).all(|w| w[0] < w[1]), "{distances:?}");
+    // The chosen distance is the best candidate: feasible first, then the fewest unplayable
+    // failed checks of its cycle, then torque cost.
+    let key = |c: &Value| {
+        (
+            number(&c["violation_measure"]),
+            number(&c["torque_cost_n2m2s"]),
+        )
+    };
+    let rank = |c: &Value| {
+        (
+            number(&c["violation_measure"]),
+            number(&c["cycle_failures"]),
+            number(&c["torque_cost_n2m2s"]),
+        )
+    };
+    let best = candidates
+        .iter()
+        .min_by(|a, b| rank(a).partial_cmp(&rank(b)).unwrap())
+        .unwrap();
+    assert_eq!(
+        best["elbow_distance_m"], search["chosen_elbow_distance_m"],
+        "{search}"
+    );
+    for c in candidates {
+        let kinds = &c["cycle_failures_by_kind"];
+        // A cycle that could not be built ranks last, with the reason.
+        let by_kind: u64 = if kinds["cycle_error"].is_string() {
+            u64::MAX
+        } else {
+            kinds
+                .as_object()
+                .unwrap()
+                .values()
+                .map(|v| v.as_u64().unwrap())
+                .sum()
+        };
+        assert_eq!(c["cycle_failures"].as_u64().unwrap(), by_kind, "{c}");
+    }
+    // The chosen gait is optimized again with the whole budget from the same seed: never worse
+    // than its screening.
+    let full = &search["chosen"];
+    assert!(key(full) <= key(best), "{full} against {best}");
+    assert_eq!(
+        full["torque_cost_n2m2s"],
+        outcome["optimized"]["torque_cost"]
+    );
+    for side in ["chosen", "default"] {
+        assert!(
+            number(&search[side]["forward_per_cycle_m"]) > 0.0,
+            "{search}"
+        );
+        assert!(number(&search[side]["speed_m_s"]) > 0.0, "{search}");
+    }
+    // The gait's poses are those of the chosen distance.
+    check_sampled_trajectory_at(&outcome, Some(chosen));
+    let written: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(written["elbow_distance_m"], outcome["elbow_distance_m"]);
+    assert_eq!(
+        written["elbow_distance_search"]["candidates"],
+        outcome["elbow_distance_search"]["candidates"]
+    );
+    // The same search again: the same candidates, to the bit (the timings aside).
+    let again = optimize_json(&["--elbow-distance", "auto"]);
+    let strip = |v: &Value| -> Vec<(f64, f64, f64)> {
+        v["elbow_distance_search"]["candidates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| {
+                (
+                    number(&c["elbow_distance_m"]),
+                    number(&c["torque_cost_n2m2s"]),
+                    number(&c["violation_measure"]),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(strip(&outcome), strip(&again));
+    assert_eq!(outcome["parameters"], again["parameters"]);
+}
+
+#[test]
+fn the_elbow_distance_search_is_refused_where_it_cannot_run() {
+    let scratch = Scratch::new("optimize-auto-bad");
+    fail(
+        &[
+            "pose",
+            "--theta3",
+            "20",
+            "--theta4",
+            "-7.5",
+            "--alpha",
+            "-60",
+            "--elbow-distance",
+            "auto",
+        ],
+        &["--elbow-distance auto", "optimize", "run", "metres"],
+    );
+    fail(
+        &[
+            "table",
+            "--elbow-distance",
+            "auto",
+            "--out",
+            s(&scratch.path("t.bin")),
+        ],
+        &["--elbow-distance auto"],
+    );
+    fail(
+        &["optimize", "--elbow-distance", "car"],
+        &["--elbow-distance", "car", "auto"],
+    );
+    let table = scratch.path("t.bin");
+    succeed(&[
+        "table",
+        "--theta3",
+        "-5:45:25",
+        "--theta4",
+        "-30:15:45",
+        "--alpha",
+        "-90:-30:30",
+        "--out",
+        s(&table),
+    ]);
+    fail(
+        &[
+            "optimize",
+            "--elbow-distance",
+            "auto",
+            "--table-file",
+            s(&table),
+        ],
+        &["--elbow-distance auto", "--table-file"],
+    );
+    // A grid no single distance reaches whole.
+    fail(
+        &[
+            "optimize",
+            "--elbow-distance",
+            "auto",
+            "--theta3",
+            "-90:90:90",
+            "--theta4",
+            "-90:90:90",
+            "--alpha",
+            "-90:-10:40",
+        ],
+        &[
+            "--elbow-distance auto",
+            "no toe-to-elbow distance",
+            "--theta3",
+        ],
     );
 }
 

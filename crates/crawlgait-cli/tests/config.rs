@@ -111,11 +111,17 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 
 fn gait_json(bytes: &[u8]) -> Value {
     let mut value: Value = serde_json::from_slice(bytes).unwrap();
-    // The one number that is not a function of the settings.
+    // The numbers that are not a function of the settings: the wall-clock times.
     value["optimizer"]
         .as_object_mut()
         .unwrap()
         .remove("elapsed_s");
+    if let Some(search) = value
+        .get_mut("elbow_distance_search")
+        .and_then(Value::as_object_mut)
+    {
+        search.remove("timing");
+    }
     value
 }
 
@@ -192,7 +198,11 @@ fn a_run_repeated_from_its_settings_file_gives_the_same_bits() {
     assert_eq!(key(&used, "optimizer", "seed").as_integer(), Some(3));
     assert_eq!(key(&used, "optimizer", "kind").as_str(), Some("cmaes"));
     assert_eq!(key(&used, "robot", "profile").as_str(), Some("nao"));
-    assert!(key(&used, "robot", "elbow_distance_m").as_float().unwrap() > 0.0);
+    // The distance is searched by default, and recorded as such: the search repeats exactly.
+    assert_eq!(
+        key(&used, "robot", "elbow_distance_m").as_str(),
+        Some("auto")
+    );
     assert_eq!(key(&used, "cycle", "rate_hz").as_float(), Some(40.0));
     assert_eq!(
         key(&used, "statics", "joint_weights")["LShoulderPitch"].as_float(),

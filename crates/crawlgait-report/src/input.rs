@@ -85,6 +85,9 @@ pub struct GaitFile {
     pub parameterization: GaitParameterization,
     /// The optimized closed-chain phase at the cost's sample times.
     pub trajectory: SampledGait,
+    /// The toe-to-elbow distance the gait was designed for (m); absent in files written before
+    /// it was recorded.
+    pub elbow_distance_m: Option<f64>,
 }
 
 /// One failed check of `checks.json`.
@@ -259,6 +262,10 @@ impl GaitFile {
             parameters: field(FILE, &v, "parameters")?,
             parameterization: field(FILE, &v, "parameterization")?,
             trajectory: field(FILE, &v, "trajectory")?,
+            elbow_distance_m: match v.get("elbow_distance_m") {
+                None | Some(serde_json::Value::Null) => None,
+                Some(_) => Some(field(FILE, &v, "elbow_distance_m")?),
+            },
         };
         let t = &gait.trajectory;
         check_lengths(

@@ -2,6 +2,7 @@
 //! from the command line, and writing output.
 
 mod bench;
+mod elbow_search;
 pub mod gait;
 mod optimize;
 mod pose;
@@ -30,6 +31,7 @@ use crawlgait_core::model::nao::EMBEDDED_ROBOTS;
 use crawlgait_core::units::deg_to_rad;
 
 use crate::args::{Cli, Command, CrawlModelChoice, PoseAnglesDeg};
+use crate::config::ElbowDistanceSetting;
 
 /// Runs the chosen subcommand.
 pub fn dispatch(cli: Cli) -> Result<()> {
@@ -172,9 +174,25 @@ pub(crate) fn validate_elbow_distance(elbow_distance: Option<f64>) -> Result<()>
 
 /// Builds the crawl model from --robot, --profile and --elbow-distance; the default elbow
 /// distance comes from the on-disk cache when it holds it ([`crate::elbow_distance_cache`]).
-/// A robot given as a URDF path needs an explicit --profile.
+/// A robot given as a URDF path needs an explicit --profile. `--elbow-distance auto` is refused
+/// here: only `optimize` and `run` search the distance ([`load_crawl_model_for_search`]).
 pub fn load_crawl_model(choice: &CrawlModelChoice) -> Result<LoadedCrawlModel> {
-    validate_elbow_distance(choice.elbow_distance)?;
+    if choice.elbow_distance == Some(ElbowDistanceSetting::Auto) {
+        bail!(
+            "--elbow-distance auto: only `crawlgait optimize` and `crawlgait run` search the \
+             toe-to-elbow distance with the gait; give it in metres here (or leave it out for the \
+             default)"
+        );
+    }
+    load_crawl_model_for_search(choice).map(|(loaded, _)| loaded)
+}
+
+/// [`load_crawl_model`], with `--elbow-distance auto` allowed: the model then has the default
+/// distance (the search's reference), and the flag says whether to search.
+pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedCrawlModel, bool)> {
+    let search = choice.elbow_distance == Some(ElbowDistanceSetting::Auto);
+    let given = choice.elbow_distance.and_then(|d| d.metres());
+    validate_elbow_distance(given)?;
     let robot_spec = choice.robot.robot.clone();
     let embedded = is_embedded_robot(&robot_spec);
     let profile_spec = match (&choice.profile, embedded) {
@@ -196,19 +214,22 @@ pub fn load_crawl_model(choice: &CrawlModelChoice) -> Result<LoadedCrawlModel> {
         RobotProfile::load(&profile_spec)
             .with_context(|| format!("loading profile {profile_spec:?}"))?
     };
-    let (model, reachable_elbow_distance) = match choice.elbow_distance {
+    let (model, reachable_elbow_distance) = match given {
         Some(d) => CrawlModel::new(robot, profile, ElbowDistance::Given(d)),
         None => crate::elbow_distance_cache::default_model(robot, profile, ElbowDistance::table1()),
     }
     .with_context(|| {
         format!("setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl")
     })?;
-    Ok(LoadedCrawlModel {
-        model,
-        reachable_elbow_distance,
-        robot_spec,
-        profile_spec,
-    })
+    Ok((
+        LoadedCrawlModel {
+            model,
+            reachable_elbow_distance,
+            robot_spec,
+            profile_spec,
+        },
+        search,
+    ))
 }
 
 /// Checks the pose angles (degrees) and converts them to radians, `[theta3, theta4, alpha]`:

@@ -10,8 +10,10 @@ use crawlgait_core::gait::design::{
 use crawlgait_core::units::{deg_to_rad, rad_to_deg};
 use serde_json::{Value, json};
 
-use super::setup;
+use super::{elbow_search, setup};
 use crate::args::OptimizeCommand;
+use crawlgait_core::kinematics::crawl_model::CrawlModel;
+use crawlgait_core::statics::table::TorqueTable;
 
 /// Progress bar on the optimizer's generations.
 pub struct ProgressObserver(pub indicatif::ProgressBar);
@@ -242,20 +244,64 @@ pub fn run(args: &OptimizeCommand) -> Result<()> {
         }
         Err(e) => return Err(e.into()),
     }
-    let (model, _) = setup::crawl_model(&args.model)?;
-    let table = setup::table(&model, args.table_file.as_deref(), &args.table, args.json)?;
-    let cost = setup::cost_model(&model, &table, &args.gait)?;
-    let outcome = design(
-        &cost,
-        &args.optimizer,
-        tuning,
-        args.seed,
-        Some(args.max_evaluations),
-        args.json,
-    )?;
+    let (loaded, search) = super::load_crawl_model_for_search(&args.model)?;
+    let quiet = args.json;
+    let (model, cost, outcome, searched) = if search {
+        if args.table_file.is_some() {
+            anyhow::bail!(
+                "--elbow-distance auto builds a table for each candidate distance; it cannot use \
+                 --table-file (give --elbow-distance in metres with a table file)"
+            );
+        }
+        let grid = setup::grid(&args.table)?;
+        let statics = setup::statics_settings(&loaded.model, &args.table)?;
+        let cycle = crawlgait_core::gait::cycle::CycleSettings::default();
+        let cost_of = |m: &CrawlModel, t: &TorqueTable| setup::cost_model(m, t, &args.gait);
+        let design_with = |c: &CostModel, budget: u64| {
+            design(c, &args.optimizer, tuning, args.seed, Some(budget), true)
+        };
+        let inputs = elbow_search::Inputs {
+            model: &loaded.model,
+            interval: elbow_search::search_interval(&loaded.model, &grid)?,
+            grid: &grid,
+            statics: &statics,
+            cycle: &cycle,
+            max_evaluations: args.max_evaluations,
+            cost: &cost_of,
+            design: &design_with,
+            quiet,
+        };
+        let elbow_search::Searched {
+            chosen, json, text, ..
+        } = elbow_search::search(&inputs)?;
+        (
+            chosen.model,
+            chosen.cost,
+            chosen.outcome,
+            Some((json, text)),
+        )
+    } else {
+        let model = loaded.model;
+        let table = setup::table(&model, args.table_file.as_deref(), &args.table, quiet)?;
+        let cost = setup::cost_model(&model, &table, &args.gait)?;
+        let outcome = design(
+            &cost,
+            &args.optimizer,
+            tuning,
+            args.seed,
+            Some(args.max_evaluations),
+            quiet,
+        )?;
+        (model, cost, outcome, None)
+    };
     let mut value = outcome_json(&cost, &outcome);
     let mut text = outcome_text(&cost, &outcome);
     add_exact_check(&model, &cost, &outcome, &mut value, &mut text)?;
+    value["elbow_distance_m"] = json!(model.chain.elbow_distance);
+    if let Some((json, lines)) = searched {
+        value["elbow_distance_search"] = json;
+        text += &lines;
+    }
     if let Some(path) = &args.out {
         crawlgait_core::io::write_atomic(path, serde_json::to_string_pretty(&value)?.as_bytes())
             .with_context(|| format!("writing {path:?}"))?;

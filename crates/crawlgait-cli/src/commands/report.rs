@@ -92,7 +92,17 @@ pub fn write_report(dir: &Path, out: &Path, cycles: usize) -> Result<Written> {
             robot: settings.robot.robot.clone(),
         },
         profile: settings.robot.profile.clone(),
-        elbow_distance: settings.robot.elbow_distance_m,
+        // The distance the gait was designed for, as gait.json records it (a searched one is
+        // known only there); files written before it was recorded have it in the settings.
+        elbow_distance: match (gait.elbow_distance_m, settings.robot.elbow_distance_m) {
+            (Some(d), _) => Some(crate::config::ElbowDistanceSetting::Metres(d)),
+            (None, Some(crate::config::ElbowDistanceSetting::Auto)) => bail!(
+                "{}: the settings search the elbow distance, but field 'elbow_distance_m' (the \
+                 chosen one) is missing",
+                dir.join("gait.json").display()
+            ),
+            (None, other) => other,
+        },
     })
     .with_context(|| format!("the robot of {}", settings_path.display()))?;
     let model = &loaded.model;

@@ -8,9 +8,12 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use crawlgait_core::model::nao::EMBEDDED_ROBOTS;
 
-use super::{optimize, setup, stroke_validation};
+use super::{elbow_search, optimize, setup, stroke_validation};
 use crate::args::{CrawlModelChoice, RobotChoice, RunCommand};
+use crate::config::ElbowDistanceSetting;
 use crate::config::{Resolved, RunConfig, resolve};
+use crawlgait_core::kinematics::crawl_model::CrawlModel;
+use crawlgait_core::statics::table::TorqueTable;
 
 fn new_output_folder() -> Result<PathBuf> {
     for n in 1..10_000 {
@@ -47,14 +50,20 @@ pub fn run(args: &RunCommand) -> Result<()> {
         None => new_output_folder()?,
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating the output folder {dir:?}"))?;
+    // `run` searches the distance unless told otherwise.
     let choice = CrawlModelChoice {
         robot: RobotChoice {
             robot: settings.robot.robot.clone(),
         },
         profile: settings.robot.profile.clone(),
-        elbow_distance: settings.robot.elbow_distance_m,
+        elbow_distance: Some(
+            settings
+                .robot
+                .elbow_distance_m
+                .unwrap_or(ElbowDistanceSetting::Auto),
+        ),
     };
-    let loaded = super::load_crawl_model(&choice).with_context(|| {
+    let (loaded, search) = super::load_crawl_model_for_search(&choice).with_context(|| {
         format!(
             "the robot from {}, {} and {}",
             resolved.origins.of("robot.robot"),
@@ -62,10 +71,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
             resolved.origins.of("robot.elbow_distance_m")
         )
     })?;
-    let model = &loaded.model;
     let grid = settings.grid()?;
     let statics = setup::statics_settings_from(
-        model,
+        &loaded.model,
         settings.statics.friction_coefficient,
         &settings.statics.joint_weights,
     )
@@ -80,8 +88,15 @@ pub fn run(args: &RunCommand) -> Result<()> {
     let mut used: RunConfig = settings.clone();
     used.robot.robot = absolute_if_file(&loaded.robot_spec);
     used.robot.profile = Some(absolute_if_file(&loaded.profile_spec));
-    used.robot.elbow_distance_m = Some(loaded.elbow_distance());
-    used.statics.joint_weights = model
+    // A searched distance stays `auto` (the search is deterministic: the same settings find the
+    // same distance); the chosen one is in gait.json.
+    used.robot.elbow_distance_m = Some(if search {
+        ElbowDistanceSetting::Auto
+    } else {
+        ElbowDistanceSetting::Metres(loaded.elbow_distance())
+    });
+    used.statics.joint_weights = loaded
+        .model
         .robot
         .joints()
         .iter()
@@ -92,23 +107,64 @@ pub fn run(args: &RunCommand) -> Result<()> {
     super::write_file(&settings_path, used.to_settings_toml()?.as_bytes())?;
 
     let table_started = Instant::now();
-    let table = setup::build_table_with(model, &grid, &statics, false)?;
+    let design_with = |c: &crawlgait_core::gait::cost::CostModel, budget: u64| {
+        optimize::design(
+            c,
+            &settings.optimizer.kind,
+            settings.optimizer.tuning(),
+            settings.optimizer.seed,
+            Some(budget),
+            search,
+        )
+    };
+    let mut reference_slot = None;
+    let (searched_model, table, cost, outcome, search_record) = if search {
+        let cost_of =
+            |m: &CrawlModel, t: &TorqueTable| setup::cost_model_from(m, t, &settings.cost);
+        let inputs = elbow_search::Inputs {
+            model: &loaded.model,
+            interval: elbow_search::search_interval(&loaded.model, &grid)?,
+            grid: &grid,
+            statics: &statics,
+            cycle: &settings.cycle,
+            max_evaluations: settings.optimizer.max_evaluations,
+            cost: &cost_of,
+            design: &design_with,
+            quiet: false,
+        };
+        let elbow_search::Searched {
+            chosen,
+            default,
+            json,
+            text,
+        } = elbow_search::search(&inputs)?;
+        reference_slot = Some(default);
+        (
+            Some(chosen.model),
+            chosen.table,
+            chosen.cost,
+            chosen.outcome,
+            Some((json, text)),
+        )
+    } else {
+        let table = setup::build_table_with(&loaded.model, &grid, &statics, false)?;
+        let cost = setup::cost_model_from(&loaded.model, &table, &settings.cost)?;
+        let outcome = design_with(&cost, settings.optimizer.max_evaluations)?;
+        (None, table, cost, outcome, None)
+    };
+    let model = searched_model.as_ref().unwrap_or(&loaded.model);
+    let reference_design = reference_slot;
     let table_time = table_started.elapsed();
     super::table::write(&table, &dir.join("torque-table.csv"))?;
     super::table::write(&table, &dir.join("torque-table.bin"))?;
-    let cost = setup::cost_model_from(model, &table, &settings.cost)?;
-    let outcome = optimize::design(
-        &cost,
-        &settings.optimizer.kind,
-        settings.optimizer.tuning(),
-        settings.optimizer.seed,
-        Some(settings.optimizer.max_evaluations),
-        false,
-    )?;
     let mut value = optimize::outcome_json(&cost, &outcome);
     let mut text = optimize::outcome_text(&cost, &outcome);
     optimize::add_exact_check(model, &cost, &outcome, &mut value, &mut text)?;
     value["settings"] = serde_json::to_value(&used)?;
+    value["elbow_distance_m"] = serde_json::json!(model.chain.elbow_distance);
+    if let Some((json, _)) = &search_record {
+        value["elbow_distance_search"] = json.clone();
+    }
     let gait_path = dir.join("gait.json");
     super::write_file(&gait_path, serde_json::to_string_pretty(&value)?.as_bytes())?;
     println!(
@@ -116,15 +172,29 @@ pub fn run(args: &RunCommand) -> Result<()> {
         model.robot.name(),
         started.elapsed().as_secs_f64()
     );
-    println!(
-        "  torque table: {} poses in {:.2} s -> {}",
-        table.poses.len(),
-        table_time.as_secs_f64(),
-        dir.join("torque-table.csv").display()
-    );
+    match &search_record {
+        Some((_, text)) => {
+            print!("{text}");
+            println!(
+                "  torque table of the chosen d_e: {} poses -> {} (search, tables and \
+                 optimizations: {:.2} s)",
+                table.poses.len(),
+                dir.join("torque-table.csv").display(),
+                table_time.as_secs_f64(),
+            );
+        }
+        None => println!(
+            "  torque table: {} poses in {:.2} s -> {}",
+            table.poses.len(),
+            table_time.as_secs_f64(),
+            dir.join("torque-table.csv").display()
+        ),
+    }
     print!("{text}");
     let note = loaded.elbow_distance_note();
-    let interval = if note.is_empty() {
+    let interval = if search {
+        " (searched with the gait)".to_string()
+    } else if note.is_empty() {
         " (given)".to_string()
     } else {
         format!(" ({note})")
@@ -142,6 +212,22 @@ pub fn run(args: &RunCommand) -> Result<()> {
         settings.export.cycles,
     )?;
     print!("{}", super::gait::summary(&checked));
+    // With the distance searched: the default distance's cycle, the reference the physics check
+    // compares the chosen one with.
+    let reference = match &reference_design {
+        Some(d) if !args.no_simulate => Some((
+            d,
+            super::gait::checked_cycle(
+                &d.model,
+                &d.cost.parameterization,
+                &d.outcome.optimized.result.x,
+                &settings.cycle,
+                settings.export.cycles,
+            )
+            .context("the default elbow distance's cycle")?,
+        )),
+        _ => None,
+    };
     let written = super::gait::write_exports(&model.robot, &checked, &dir, &settings.formats()?)?;
     println!("  exports in {}: {}", dir.display(), written.join(", "));
     let refused = written.iter().filter(|w| w.contains(" REFUSED: ")).count();
@@ -154,7 +240,51 @@ pub fn run(args: &RunCommand) -> Result<()> {
             export_cycles: settings.export.cycles,
             optimized: &checked,
         };
-        physics(&inputs, &checked.trajectory, args, &dir)?;
+        let played = reference.as_ref().map(|(d, c)| (&d.model, c));
+        let compared = physics(&inputs, &checked.trajectory, played, args, &dir)?;
+        if let (Some((json, _)), Some((chosen_run, default_run)), Some((reference_design, _))) =
+            (&search_record, compared, &reference)
+        {
+            let run_json = |r: &crawlgait_sim::SimReport| {
+                let s = &r.summary;
+                serde_json::json!({
+                    "friction_coefficient": r.settings.friction,
+                    "forward_per_cycle_m": s.forward_per_cycle_m,
+                    "predicted_forward_per_cycle_m": s.predicted_forward_per_cycle_m,
+                    "mean_speed_m_s": s.mean_speed_m_s,
+                    "predicted_speed_m_s": s.predicted_speed_m_s,
+                    "lateral_drift_per_cycle_m": s.lateral_drift_per_cycle_m,
+                    "yaw_drift_per_cycle_rad": s.yaw_drift_per_cycle_rad,
+                    "max_at_torque_limit_fraction": s.max_at_limit_fraction,
+                    "max_at_torque_limit_joint": s.max_at_limit_joint,
+                    "fell": s.fell,
+                    "passed": r.passed,
+                })
+            };
+            let mut record = json.clone();
+            record["physics"] = serde_json::json!({
+                "cycles": args.sim_cycles,
+                "chosen": run_json(&chosen_run),
+                "default": run_json(&default_run),
+            });
+            println!(
+                "  elbow distance in physics (friction {}): chosen {:.4} m {:.1} mm per cycle at \
+                 {:.1} mm/s, {:.1} % at a torque limit; default {:.4} m {:.1} mm per cycle at \
+                 {:.1} mm/s, {:.1} %",
+                chosen_run.settings.friction,
+                model.chain.elbow_distance,
+                1e3 * chosen_run.summary.forward_per_cycle_m,
+                1e3 * chosen_run.summary.mean_speed_m_s,
+                100.0 * chosen_run.summary.max_at_limit_fraction,
+                reference_design.model.chain.elbow_distance,
+                1e3 * default_run.summary.forward_per_cycle_m,
+                1e3 * default_run.summary.mean_speed_m_s,
+                100.0 * default_run.summary.max_at_limit_fraction,
+            );
+            let path = dir.join("elbow-distance.json");
+            super::write_file(&path, serde_json::to_string_pretty(&record)?.as_bytes())?;
+            println!("    -> {}", path.display());
+        }
     }
     if !args.no_report {
         super::report::report_line(&dir)?;
@@ -187,12 +317,17 @@ pub fn run(args: &RunCommand) -> Result<()> {
 /// The physics check: the cycle played in the engine at each friction, `sim.json` written, the
 /// measured numbers printed beside the predicted ones; and the optimization validated in physics
 /// (`stroke-torque.json`), its best nominal stroke's run beside the friction runs (two cores).
+///
+/// With a `reference` (the default elbow distance's model and cycle, when the distance was
+/// searched), that cycle is played too at the validation friction, after the nominal one; the
+/// chosen cycle's run at that friction and the reference's are returned.
 fn physics(
     inputs: &stroke_validation::Inputs<'_>,
     trajectory: &crawlgait_core::export::Trajectory,
+    reference: Option<(&CrawlModel, &super::gait::CheckedCycle)>,
     args: &RunCommand,
     dir: &std::path::Path,
-) -> Result<()> {
+) -> Result<Option<(crawlgait_sim::SimReport, crawlgait_sim::SimReport)>> {
     let model = inputs.model;
     let (runs, cycles) = super::simulate::physics_settings(
         &args.physics,
@@ -206,12 +341,26 @@ fn physics(
         .context("the physics check has no run")?
         .clone();
     let started = std::time::Instant::now();
-    let bar = super::simulate::cycles_bar((runs.len() + 1) * cycles);
-    let (reports, nominal_run) = rayon::join(
+    let extra = 1 + usize::from(reference.is_some());
+    let bar = super::simulate::cycles_bar((runs.len() + extra) * cycles);
+    let (reports, (nominal_run, reference_run)) = rayon::join(
         || super::simulate::simulate_all(&model.robot, &motion, &runs, cycles, &bar),
-        || match &nominal {
-            Ok(c) => stroke_validation::simulate_nominal(model, c, &chosen, cycles, &bar),
-            Err(e) => Err(anyhow::anyhow!("{e:#}")),
+        || {
+            let nominal_run = match &nominal {
+                Ok(c) => stroke_validation::simulate_nominal(model, c, &chosen, cycles, &bar),
+                Err(e) => Err(anyhow::anyhow!("{e:#}")),
+            };
+            let reference_run = reference.map(|(m, c)| {
+                stroke_validation::simulate_cycle(
+                    m,
+                    c,
+                    &chosen,
+                    cycles,
+                    &bar,
+                    "the default elbow distance's cycle",
+                )
+            });
+            (nominal_run, reference_run)
         },
     );
     bar.finish_and_clear();
@@ -243,5 +392,17 @@ fn physics(
     super::write_file(&path, serde_json::to_string_pretty(&value)?.as_bytes())?;
     print!("{text}");
     println!("    -> {}", path.display());
-    Ok(())
+    let compared = match reference_run {
+        None => None,
+        Some(run) => {
+            let chosen_run = file
+                .runs
+                .iter()
+                .find(|r| r.settings.friction.to_bits() == chosen.friction.to_bits())
+                .context("the physics check has no run at the validation friction")?
+                .clone();
+            Some((chosen_run, run?))
+        }
+    };
+    Ok(compared)
 }

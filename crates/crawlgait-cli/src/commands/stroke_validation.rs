@@ -188,8 +188,27 @@ pub fn simulate_nominal(
     cycles: usize,
     bar: &indicatif::ProgressBar,
 ) -> Result<SimReport> {
-    let motion = Motion::from_trajectory(&nominal.trajectory, &model.robot, "nominal cycle")
-        .context("making the best nominal cycle playable in the engine")?;
+    simulate_cycle(
+        model,
+        nominal,
+        settings,
+        cycles,
+        bar,
+        "the best nominal cycle",
+    )
+}
+
+/// Plays a checked cycle (`what` names it in messages) on `model`'s robot.
+pub fn simulate_cycle(
+    model: &CrawlModel,
+    nominal: &CheckedCycle,
+    settings: &SimSettings,
+    cycles: usize,
+    bar: &indicatif::ProgressBar,
+    what: &str,
+) -> Result<SimReport> {
+    let motion = Motion::from_trajectory(&nominal.trajectory, &model.robot, what)
+        .with_context(|| format!("making {what} playable in the engine"))?;
     crawlgait_sim::simulate_with_progress(
         &model.robot,
         &motion,
@@ -198,12 +217,7 @@ pub fn simulate_nominal(
         &Conditions::default(),
         &|| bar.inc(1),
     )
-    .with_context(|| {
-        format!(
-            "simulating the best nominal cycle at friction {}",
-            settings.friction
-        )
-    })
+    .with_context(|| format!("simulating {what} at friction {}", settings.friction))
 }
 
 /// Compares both strokes' `J`, predicted and measured: the optimized one from the physics

@@ -95,7 +95,7 @@ impl Resolved {
         if c.robot.robot.trim().is_empty() {
             return Err(self.bad("robot.robot", "\"\"", "name a robot (nao) or a URDF file"));
         }
-        if let Some(d) = c.robot.elbow_distance_m {
+        if let Some(d) = c.robot.elbow_distance_m.and_then(|d| d.metres()) {
             positive("robot.elbow_distance_m", d)?;
         }
         for (key, name, axis) in [

@@ -215,7 +215,9 @@ fn the_default_grid_is_table_1() {
 fn written_settings_read_back_equal_with_every_option_set() {
     let mut config = RunConfig::default();
     config.robot.profile = Some("nao".into());
-    config.robot.elbow_distance_m = Some(0.1 + 0.2 + 0.099_815_959_034_919_9);
+    config.robot.elbow_distance_m = Some(ElbowDistanceSetting::Metres(
+        0.1 + 0.2 + 0.099_815_959_034_919_9,
+    ));
     config.cycle.stroke_duration_s = Some(1.0 / 3.0);
     config.cycle.cycle_duration_s = Some(2.345_678_901_234_567);
     config
@@ -233,6 +235,27 @@ fn written_settings_read_back_equal_with_every_option_set() {
     let defaults = RunConfig::default().to_settings_toml().unwrap();
     assert!(defaults.contains("Unset"), "{defaults}");
     assert!(defaults.contains("cycle.stroke_duration_s"), "{defaults}");
+    // A searched distance is written as such.
+    config.robot.elbow_distance_m = Some(ElbowDistanceSetting::Auto);
+    let text = config.to_settings_toml().unwrap();
+    assert!(text.contains("elbow_distance_m = \"auto\""), "{text}");
+    assert!(RunConfig::parse(&text).unwrap().0 == config);
+}
+
+#[test]
+fn the_elbow_distance_is_metres_or_auto() {
+    let (c, _) = RunConfig::parse("[robot]\nelbow_distance_m = \"AUTO\"\n").unwrap();
+    assert_eq!(c.robot.elbow_distance_m, Some(ElbowDistanceSetting::Auto));
+    let (c, _) = RunConfig::parse("[robot]\nelbow_distance_m = 0.41\n").unwrap();
+    assert_eq!(
+        c.robot.elbow_distance_m,
+        Some(ElbowDistanceSetting::Metres(0.41))
+    );
+    let m = error_of("[robot]\nelbow_distance_m = \"far\"\n");
+    assert!(m.contains("far") && m.contains("auto"), "{m}");
+    assert_eq!("auto".parse(), Ok(ElbowDistanceSetting::Auto));
+    assert_eq!(" 0.4 ".parse(), Ok(ElbowDistanceSetting::Metres(0.4)));
+    assert!("0.4m".parse::<ElbowDistanceSetting>().is_err());
 }
 
 fn error_of(text: &str) -> String {

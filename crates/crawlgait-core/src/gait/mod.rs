@@ -4,6 +4,7 @@ pub mod checks;
 pub mod cost;
 pub mod cycle;
 pub mod design;
+pub mod elbow_search;
 pub mod frames;
 pub mod spline;
 pub mod stroke_torque;

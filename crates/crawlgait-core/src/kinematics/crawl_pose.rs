@@ -90,9 +90,7 @@ pub fn configuration_of_planar(
         q[model.joints.planar[i][0]] = value;
         q[model.joints.planar[i][1]] = value;
     }
-    let trunk_angle = theta[0] + theta[1] + theta[2] + theta[3];
-    let hip = planar.points[3];
-    let base = model.root_placement(trunk_angle, [hip[0] + toe_x, hip[1]]);
+    let base = planar_base(model, planar, toe_x);
     let elbow = planar.points[5];
     match model.profile.arm.method {
         ArmMethod::Nao => nao_arms(model, workspace, &base, q)?,
@@ -110,6 +108,61 @@ pub fn configuration_of_planar(
     Ok(base)
 }
 
+/// The root placement of a planar pose (the trunk's angle and the hip point, toes at `toe_x`),
+/// as [`configuration_of_planar`] places it.
+pub fn planar_base(
+    model: &CrawlModel,
+    planar: &ClosedChainPose,
+    toe_x: f64,
+) -> IsometryMatrix3<f64> {
+    let theta = planar.theta;
+    let trunk_angle = theta[0] + theta[1] + theta[2] + theta[3];
+    let hip = planar.points[3];
+    model.root_placement(trunk_angle, [hip[0] + toe_x, hip[1]])
+}
+
+/// Whether [`configuration_of_planar`] can fail for some planar poses and not for others:
+/// false for the Nao method, whose only failure (an elbow lateral offset the shoulder roll
+/// cannot reach) depends on the model alone and is returned here; true for the numerical one.
+pub fn arm_failure_depends_on_pose(model: &CrawlModel) -> Result<bool> {
+    match model.profile.arm.method {
+        ArmMethod::Nao => {
+            for side in 0..2 {
+                nao_roll_sine(model, side)?;
+            }
+            Ok(false)
+        }
+        ArmMethod::Numerical => Ok(true),
+    }
+}
+
+/// The sine of the shoulder roll that puts `side`'s elbow at the lateral offset (seed 4.21), or
+/// the error when it cannot.
+fn nao_roll_sine(model: &CrawlModel, side: usize) -> Result<f64> {
+    let g = &model.geometry;
+    let [roll, _, _] = model.joints.arm[side];
+    let lateral = if side == 0 {
+        g.lateral_offset
+    } else {
+        -g.lateral_offset
+    };
+    let e = model.arm_layout.elbow_in_roll_frame[side];
+    let planar_length = e.x.hypot(e.y);
+    let s = lateral / planar_length;
+    if s.abs() > 1.0 {
+        return Err(Error::Unreachable {
+            what: format!(
+                "elbow lateral offset of {}",
+                model.robot.joints()[roll].name
+            ),
+            distance: lateral.abs(),
+            reach_min: 0.0,
+            reach_max: planar_length,
+        });
+    }
+    Ok(s)
+}
+
 /// The closed form for a Nao-like arm: the shoulder roll puts the elbow at the lateral offset
 /// (seed 4.21, exact for an elbow offset from the roll axis), then elbow yaw and roll turn the
 /// forearm onto +x (seed 4.22-4.27 as a direct solution of `R_x(yaw) R_z(roll) x = v`), with the
@@ -121,28 +174,13 @@ fn nao_arms(
     q: &mut [f64],
 ) -> Result<()> {
     let robot = &model.robot;
-    let g = &model.geometry;
     let layout = &model.arm_layout;
     for side in 0..2 {
         let [roll, yaw, elbow_roll] = model.joints.arm[side];
-        let lateral = if side == 0 {
-            g.lateral_offset
-        } else {
-            -g.lateral_offset
-        };
         let e = layout.elbow_in_roll_frame[side];
         let sigma = layout.roll_axis_sign[side];
         let gamma = e.y.atan2(e.x);
-        let planar_length = e.x.hypot(e.y);
-        let s = lateral / planar_length;
-        if s.abs() > 1.0 {
-            return Err(Error::Unreachable {
-                what: format!("elbow lateral offset of {}", robot.joints()[roll].name),
-                distance: lateral.abs(),
-                reach_min: 0.0,
-                reach_max: planar_length,
-            });
-        }
+        let s = nao_roll_sine(model, side)?;
         q[roll] = sigma * (s.asin() - gamma);
         q[yaw] = 0.0;
         q[elbow_roll] = 0.0;

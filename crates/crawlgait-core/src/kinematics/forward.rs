@@ -74,26 +74,50 @@ pub fn forward_kinematics(
 ) {
     debug_assert_eq!(q.len(), model.nq());
     workspace.body_placements[0] = *base_to_world;
-    for (j, joint) in model.joints().iter().enumerate() {
-        let joint_to_world = workspace.body_placements[joint.parent_body] * joint.origin;
-        workspace.joint_origins[j] = Point3::from(joint_to_world.translation.vector);
-        let axis = joint.axis.into_inner();
-        workspace.joint_axes[j] = joint_to_world.rotation * axis;
-        workspace.body_placements[joint.child_body] = match joint.kind {
-            JointKind::Revolute | JointKind::Continuous => {
-                let rotation =
-                    rotate_about_local_axis(joint_to_world.rotation.matrix(), &axis, q[j]);
-                IsometryMatrix3::from_parts(
-                    joint_to_world.translation,
-                    Rotation3::from_matrix_unchecked(rotation),
-                )
-            }
-            JointKind::Prismatic => joint_to_world * joint_motion(joint.kind, &joint.axis, q[j]),
-        };
+    for j in 0..model.joints().len() {
+        place_joint(model, workspace, j, q);
     }
     for (b, body) in model.bodies().iter().enumerate() {
         workspace.body_centers_of_mass[b] =
             workspace.body_placements[b] * Point3::from(body.center_of_mass);
+    }
+}
+
+/// Joint `j`'s origin, axis and child body placement from its parent body's placement.
+#[inline]
+fn place_joint(model: &RobotModel, workspace: &mut Workspace, j: usize, q: &[f64]) {
+    let joint = &model.joints()[j];
+    let joint_to_world = workspace.body_placements[joint.parent_body] * joint.origin;
+    workspace.joint_origins[j] = Point3::from(joint_to_world.translation.vector);
+    let axis = joint.axis.into_inner();
+    workspace.joint_axes[j] = joint_to_world.rotation * axis;
+    workspace.body_placements[joint.child_body] = match joint.kind {
+        JointKind::Revolute | JointKind::Continuous => {
+            let rotation = rotate_about_local_axis(joint_to_world.rotation.matrix(), &axis, q[j]);
+            IsometryMatrix3::from_parts(
+                joint_to_world.translation,
+                Rotation3::from_matrix_unchecked(rotation),
+            )
+        }
+        JointKind::Prismatic => joint_to_world * joint_motion(joint.kind, &joint.axis, q[j]),
+    };
+}
+
+/// [`forward_kinematics`] for the bodies below `joints` only (joint indices in increasing order,
+/// each one's parent body the root or the child of an earlier one): the same arithmetic, so the
+/// placements of those bodies are the same bits as after the full pass. Every other body, joint
+/// origin and the centres of mass are left as they were.
+pub fn forward_kinematics_of(
+    model: &RobotModel,
+    workspace: &mut Workspace,
+    base_to_world: &IsometryMatrix3<f64>,
+    q: &[f64],
+    joints: &[usize],
+) {
+    debug_assert_eq!(q.len(), model.nq());
+    workspace.body_placements[0] = *base_to_world;
+    for &j in joints {
+        place_joint(model, workspace, j, q);
     }
 }
 
@@ -122,6 +146,36 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use proptest::prelude::*;
+
+    /// The pass over some joints places their bodies exactly as the full pass does.
+    #[test]
+    fn a_pass_over_some_joints_places_their_bodies_as_the_full_pass() {
+        let model = crate::model::nao();
+        let mut q = model.neutral_configuration();
+        for (j, v) in q.iter_mut().enumerate() {
+            *v = 0.1 * (j as f64 + 1.0).sin();
+        }
+        let base = IsometryMatrix3::from_parts(
+            Translation3::new(0.1, -0.2, 0.3),
+            Rotation3::from_euler_angles(0.2, -0.4, 1.1),
+        );
+        let mut full = Workspace::new(&model);
+        forward_kinematics(&model, &mut full, &base, &q);
+        // The head's chain: its joints' parents are the root or earlier children.
+        let head: Vec<usize> = ["HeadYaw", "HeadPitch"]
+            .iter()
+            .map(|n| model.joint_id(n).unwrap())
+            .collect();
+        let mut some = Workspace::new(&model);
+        forward_kinematics_of(&model, &mut some, &base, &q, &head);
+        let mut bodies = vec![0];
+        bodies.extend(head.iter().map(|&j| model.joints()[j].child_body));
+        for b in bodies {
+            let (a, c) = (full.body_placements[b], some.body_placements[b]);
+            assert_eq!(a.translation.vector, c.translation.vector, "body {b}");
+            assert_eq!(a.rotation.matrix(), c.rotation.matrix(), "body {b}");
+        }
+    }
 
     #[test]
     fn rodrigues_matches_nalgebra() {

@@ -17,9 +17,10 @@
 
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{
-    LIMIT_TOLERANCE, closed_chain_configuration, collision_height_range_of,
+    LIMIT_TOLERANCE, arm_failure_depends_on_pose, closed_chain_configuration,
+    collision_height_range_of, planar_base,
 };
-use crate::kinematics::forward::frame_placement;
+use crate::kinematics::forward::{forward_kinematics_of, frame_placement};
 use rayon::prelude::*;
 
 use crate::model::Workspace;
@@ -82,9 +83,59 @@ struct Evaluator<'a> {
     /// every point of one set touches the floor.
     supports: Vec<Vec<(usize, f64)>>,
     moving: Vec<usize>,
+    /// The joints above the trunk's bodies, in order, when the trunk's height can be had from
+    /// the planar pose alone (see [`trunk_chain`]); `None`: from the whole configuration.
+    trunk_joints: Option<Vec<usize>>,
+}
+
+/// The joints whose child is a trunk body, in joint order, when every one of them is a joint
+/// the crawl does not move (then the trunk's placement follows from the root's, and the root's
+/// from the planar pose) and the arms cannot fail pose by pose (the Nao method: then a planar
+/// pose that solves is a configuration that solves, as [`Evaluator::heights`] needs). The
+/// root must be a trunk body. The template's joint values are those of every configuration for
+/// such joints.
+fn trunk_chain(model: &CrawlModel, trunk_bodies: &[usize]) -> Option<Vec<usize>> {
+    let robot = &model.robot;
+    if !trunk_bodies.contains(&0) {
+        return None;
+    }
+    if !matches!(arm_failure_depends_on_pose(model), Ok(false)) {
+        return None;
+    }
+    let moving = model.moving_joints();
+    let joints: Vec<usize> = (0..robot.joints().len())
+        .filter(|&j| trunk_bodies.contains(&robot.joints()[j].child_body))
+        .collect();
+    // Not moved, not following a moved joint (its value is then the template's, mimic
+    // enforced, as in every configuration), and hanging from the trunk.
+    let rigid = joints.iter().all(|&j| {
+        let joint = &robot.joints()[j];
+        !moving.contains(&j)
+            && joint.mimic.is_none_or(|m| !moving.contains(&m.leader))
+            && (joint.parent_body == 0 || trunk_bodies.contains(&joint.parent_body))
+    });
+    rigid.then_some(joints)
 }
 
 impl Evaluator<'_> {
+    /// The lowest point of the trunk's shapes (m) at `parameters`, `None` where the pose does not
+    /// solve: the value [`Evaluator::heights`] gives, to the bit, but from the planar pose and the
+    /// trunk's few joints when [`trunk_chain`] allows (about ten times cheaper than the whole
+    /// configuration, whose arms need three passes of forward kinematics).
+    fn trunk_height(&mut self, parameters: [f64; 3]) -> Option<f64> {
+        let Some(joints) = &self.trunk_joints else {
+            return self.heights(parameters).map(|h| h.trunk);
+        };
+        let [theta3, theta4, alpha] = parameters;
+        let planar = self.model.chain.solve(theta3, theta4, alpha).ok()?;
+        let base = planar_base(self.model, &planar, 0.0);
+        let robot = &self.model.robot;
+        forward_kinematics_of(robot, &mut self.ws, &base, &self.model.template, joints);
+        let (trunk, _) =
+            collision_height_range_of(robot, &self.ws, |b| self.trunk_bodies.contains(&b));
+        Some(trunk)
+    }
+
     fn heights(&mut self, parameters: [f64; 3]) -> Option<Heights> {
         closed_chain_configuration(self.model, &mut self.ws, parameters, 0.0, &mut self.q).ok()?;
         let robot = &self.model.robot;
@@ -183,18 +234,18 @@ fn resting_poses_at(eval: &mut Evaluator<'_>, alpha: f64, out: &mut Vec<RestingP
         let mut previous: Option<(f64, f64)> = None;
         for i3 in 0..=n3 {
             let theta3 = d(THETA3_RANGE_DEG.0 + SCAN_STEP_DEG * i3 as f64);
-            let Some(h) = eval.heights([theta3, theta4, alpha]) else {
+            let Some(trunk) = eval.trunk_height([theta3, theta4, alpha]) else {
                 previous = None;
                 continue;
             };
             if let Some((t_prev, z_prev)) = previous {
-                if (z_prev > 0.0) != (h.trunk > 0.0) {
+                if (z_prev > 0.0) != (trunk > 0.0) {
                     if let Some(pose) = refine(eval, theta4, alpha, t_prev, z_prev, theta3) {
                         out.push(pose);
                     }
                 }
             }
-            previous = Some((theta3, h.trunk));
+            previous = Some((theta3, trunk));
         }
     }
 }
@@ -212,8 +263,8 @@ fn refine(
     let sign_a = z_a > 0.0;
     for _ in 0..60 {
         let m = 0.5 * (a + b);
-        let h = eval.heights([m, theta4, alpha])?;
-        if (h.trunk > 0.0) == sign_a {
+        let trunk = eval.trunk_height([m, theta4, alpha])?;
+        if (trunk > 0.0) == sign_a {
             a = m;
         } else {
             b = m;
@@ -265,6 +316,7 @@ pub(crate) fn resting_pose(
     let trunk_bodies = trunk_bodies(model);
     let contact_bodies = contact_bodies(model);
     let moving = model.moving_joints();
+    let trunk_joints = trunk_chain(model, &trunk_bodies);
     let step = deg_to_rad(1.0) * span.signum();
     let count = (span.abs() / step.abs() + 1e-9).floor() as usize;
     // One evaluator per thread; the alphas' poses collected in alpha order (deterministic).
@@ -279,6 +331,7 @@ pub(crate) fn resting_pose(
                 contact_bodies: contact_bodies.clone(),
                 supports: supports.to_vec(),
                 moving: moving.clone(),
+                trunk_joints: trunk_joints.clone(),
             },
             |eval, k| {
                 let mut out = Vec::new();
@@ -332,6 +385,46 @@ mod tests {
             .map(|n| (robot.frame_id(n).unwrap(), 0.04))
             .collect();
         vec![edge, hips]
+    }
+
+    /// The trunk's height from the planar pose and the trunk's joints is the one the whole
+    /// configuration gives, to the bit, where the pose solves and where it does not.
+    #[test]
+    fn the_trunk_height_from_the_trunk_alone_is_the_whole_configurations() {
+        let (model, _) = CrawlModel::nao().unwrap();
+        let trunk_bodies = trunk_bodies(&model);
+        let joints = trunk_chain(&model, &trunk_bodies);
+        assert!(joints.is_some(), "the Nao's trunk is rigid with its root");
+        let make = |trunk_joints| Evaluator {
+            model: &model,
+            ws: model.workspace(),
+            q: vec![0.0; model.robot.nq()],
+            trunk_bodies: trunk_bodies.clone(),
+            contact_bodies: contact_bodies(&model),
+            supports: edge_and_hip_supports(&model),
+            moving: model.moving_joints(),
+            trunk_joints,
+        };
+        let (mut fast, mut whole) = (make(joints), make(None));
+        let (mut solved, mut unsolved) = (0, 0);
+        for t3 in (-30..=90).step_by(7) {
+            for t4 in (-45..=40).step_by(6) {
+                for a in (-88..=-40).step_by(8) {
+                    let p = [t3, t4, a].map(|v| deg_to_rad(f64::from(v)));
+                    let (f, w) = (fast.trunk_height(p), whole.trunk_height(p));
+                    assert_eq!(f.map(f64::to_bits), w.map(f64::to_bits), "{p:?}");
+                    if f.is_some() {
+                        solved += 1;
+                    } else {
+                        unsolved += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            solved > 100 && unsolved > 10,
+            "{solved} solved, {unsolved} not"
+        );
     }
 
     /// A resting pose found on the embedded Nao: the trunk's lowest point and its support on the
