@@ -341,6 +341,37 @@ fn run_plays_its_cycle_in_the_engine_and_writes_sim_json() {
         (from_sim - measured).abs() <= 1e-12 * measured,
         "{from_sim} vs {measured}"
     );
+
+    // The searched elbow distance in physics: the chosen cycle's run is the physics check's at
+    // the validation friction, and the default distance's cycle was played beside it.
+    let gait: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("gait.json")).unwrap()).unwrap();
+    let record: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("elbow-distance.json")).unwrap())
+            .unwrap();
+    assert_eq!(record["chosen_elbow_distance_m"], gait["elbow_distance_m"]);
+    assert_eq!(
+        record["candidates"],
+        gait["elbow_distance_search"]["candidates"]
+    );
+    let physics = &record["physics"];
+    assert_eq!(physics["chosen"]["friction_coefficient"], 0.7);
+    assert_eq!(physics["chosen"]["cycles"], 1);
+    assert_eq!(
+        physics["chosen"]["forward_per_cycle_m"],
+        r["summary"]["forward_per_cycle_m"]
+    );
+    assert_eq!(physics["default"]["friction_coefficient"], 0.7);
+    assert!(
+        physics["default"]["predicted_forward_per_cycle_m"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    assert!(
+        text.contains("elbow distance in physics (friction 0.7)"),
+        "{text}"
+    );
 }
 
 #[test]

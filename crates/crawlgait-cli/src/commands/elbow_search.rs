@@ -96,9 +96,17 @@ pub struct Searched {
     pub text: String,
 }
 
-/// The failed checks of a candidate's whole cycle that make it unplayable, by kind, or why no
-/// cycle could be built.
-type CycleFailures = std::result::Result<std::collections::BTreeMap<String, u64>, String>;
+/// A candidate's whole cycle: the failed checks that make it unplayable, by kind, its forward
+/// distance per cycle (m) and planned speed (m/s); or why no cycle could be built.
+type CycleFailures = std::result::Result<CycleRecord, String>;
+
+/// See [`CycleFailures`].
+#[derive(Debug, Clone)]
+struct CycleRecord {
+    kinds: std::collections::BTreeMap<String, u64>,
+    forward_per_cycle_m: f64,
+    speed_m_s: f64,
+}
 
 /// The checks that make a cycle unplayable: beyond a joint's position, velocity or torque
 /// limit, or a body in the floor. Stability and statics failures are not among them: while the
@@ -142,13 +150,23 @@ fn cycle_failures(
             .unwrap_or_else(|| format!("{:?}", v.kind));
         *kinds.entry(name).or_insert(0) += 1;
     }
-    Ok(kinds)
+    Ok(CycleRecord {
+        kinds,
+        forward_per_cycle_m: checked.cycle.forward_distance_m,
+        speed_m_s: checked.cycle.speed_m_s,
+    })
 }
 
-fn failures_json(f: &CycleFailures) -> Value {
+/// The failures by kind (or the reason there is no cycle), the forward distance per cycle and
+/// the planned speed (null without a cycle).
+fn failures_json(f: &CycleFailures) -> (Value, Value, Value) {
     match f {
-        Ok(kinds) => json!(kinds),
-        Err(e) => json!({ "cycle_error": e }),
+        Ok(r) => (
+            json!(r.kinds),
+            json!(r.forward_per_cycle_m),
+            json!(r.speed_m_s),
+        ),
+        Err(e) => (json!({ "cycle_error": e }), Value::Null, Value::Null),
     }
 }
 
@@ -270,7 +288,7 @@ pub fn search(inputs: &Inputs<'_>) -> Result<Searched> {
             torque_cost: b.torque_cost,
             violation_measure: b.violation_measure,
             cycle_failures: match &failures {
-                Ok(kinds) => kinds.values().sum(),
+                Ok(r) => r.kinds.values().sum(),
                 Err(_) => u64::MAX,
             },
         };
@@ -310,21 +328,24 @@ pub fn search(inputs: &Inputs<'_>) -> Result<Searched> {
         timings
             .iter()
             .find(|t| t.0.to_bits() == d.to_bits())
-            .map_or((f64::NAN, f64::NAN, Value::Null), |t| {
-                (t.1, t.2, failures_json(&t.3))
-            })
+            .map_or(
+                (f64::NAN, f64::NAN, (Value::Null, Value::Null, Value::Null)),
+                |t| (t.1, t.2, failures_json(&t.3)),
+            )
     };
     let candidates: Vec<Value> = found
         .candidates
         .iter()
         .map(|c| {
-            let (_, _, failures) = timing(c.elbow_distance_m);
+            let (_, _, (failures, forward, speed)) = timing(c.elbow_distance_m);
             json!({
                 "elbow_distance_m": c.elbow_distance_m,
                 "torque_cost_n2m2s": c.score.torque_cost,
                 "violation_measure": c.score.violation_measure,
                 "cycle_failures": c.score.cycle_failures,
                 "cycle_failures_by_kind": failures,
+                "forward_per_cycle_m": forward,
+                "speed_m_s": speed,
                 "feasible": c.score.feasible(),
                 "evaluated_order": c.order,
             })
@@ -389,6 +410,55 @@ pub fn search(inputs: &Inputs<'_>) -> Result<Searched> {
         json,
         text,
     })
+}
+
+/// `elbow-distance.json` (the search's record `search` with the chosen and default distances'
+/// cycles played at one friction, `physics`) and its summary line.
+pub fn physics_record(
+    search: &Value,
+    chosen: &crawlgait_sim::SimReport,
+    default: &crawlgait_sim::SimReport,
+) -> (Value, String) {
+    let run_json = |r: &crawlgait_sim::SimReport| {
+        let s = &r.summary;
+        json!({
+            "friction_coefficient": r.settings.friction,
+            "cycles": r.cycles,
+            "forward_per_cycle_m": s.forward_per_cycle_m,
+            "predicted_forward_per_cycle_m": s.predicted_forward_per_cycle_m,
+            "mean_speed_m_s": s.mean_speed_m_s,
+            "predicted_speed_m_s": s.predicted_speed_m_s,
+            "lateral_drift_per_cycle_m": s.lateral_drift_per_cycle_m,
+            "yaw_drift_per_cycle_rad": s.yaw_drift_per_cycle_rad,
+            "max_at_torque_limit_fraction": s.max_at_limit_fraction,
+            "max_at_torque_limit_joint": s.max_at_limit_joint,
+            "fell": s.fell,
+            "passed": r.passed,
+        })
+    };
+    let mut record = search.clone();
+    record["physics"] = json!({
+        "chosen": run_json(chosen),
+        "default": run_json(default),
+    });
+    let distance = |key: &str| search[key].as_f64().unwrap_or(f64::NAN);
+    let figures = |r: &crawlgait_sim::SimReport| {
+        format!(
+            "{:.1} mm per cycle at {:.1} mm/s, {:.1} % at a torque limit",
+            1e3 * r.summary.forward_per_cycle_m,
+            1e3 * r.summary.mean_speed_m_s,
+            100.0 * r.summary.max_at_limit_fraction
+        )
+    };
+    let line = format!(
+        "  elbow distance in physics (friction {}): chosen {:.4} m {}; default {:.4} m {}",
+        chosen.settings.friction,
+        distance("chosen_elbow_distance_m"),
+        figures(chosen),
+        distance("default_elbow_distance_m"),
+        figures(default),
+    );
+    (record, line)
 }
 
 #[cfg(test)]

@@ -117,8 +117,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
             search,
         )
     };
-    let mut reference_slot = None;
-    let (searched_model, table, cost, outcome, search_record) = if search {
+    // With the distance searched: the chosen model, and the default distance's design (the
+    // reference the physics check plays beside it).
+    let (searched_model, reference_design, table, cost, outcome, search_record) = if search {
         let cost_of =
             |m: &CrawlModel, t: &TorqueTable| setup::cost_model_from(m, t, &settings.cost);
         let inputs = elbow_search::Inputs {
@@ -138,9 +139,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
             json,
             text,
         } = elbow_search::search(&inputs)?;
-        reference_slot = Some(default);
         (
             Some(chosen.model),
+            Some(default),
             chosen.table,
             chosen.cost,
             chosen.outcome,
@@ -150,10 +151,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
         let table = setup::build_table_with(&loaded.model, &grid, &statics, false)?;
         let cost = setup::cost_model_from(&loaded.model, &table, &settings.cost)?;
         let outcome = design_with(&cost, settings.optimizer.max_evaluations)?;
-        (None, table, cost, outcome, None)
+        (None, None, table, cost, outcome, None)
     };
     let model = searched_model.as_ref().unwrap_or(&loaded.model);
-    let reference_design = reference_slot;
     let table_time = table_started.elapsed();
     super::table::write(&table, &dir.join("torque-table.csv"))?;
     super::table::write(&table, &dir.join("torque-table.bin"))?;
@@ -242,45 +242,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
         };
         let played = reference.as_ref().map(|(d, c)| (&d.model, c));
         let compared = physics(&inputs, &checked.trajectory, played, args, &dir)?;
-        if let (Some((json, _)), Some((chosen_run, default_run)), Some((reference_design, _))) =
-            (&search_record, compared, &reference)
-        {
-            let run_json = |r: &crawlgait_sim::SimReport| {
-                let s = &r.summary;
-                serde_json::json!({
-                    "friction_coefficient": r.settings.friction,
-                    "forward_per_cycle_m": s.forward_per_cycle_m,
-                    "predicted_forward_per_cycle_m": s.predicted_forward_per_cycle_m,
-                    "mean_speed_m_s": s.mean_speed_m_s,
-                    "predicted_speed_m_s": s.predicted_speed_m_s,
-                    "lateral_drift_per_cycle_m": s.lateral_drift_per_cycle_m,
-                    "yaw_drift_per_cycle_rad": s.yaw_drift_per_cycle_rad,
-                    "max_at_torque_limit_fraction": s.max_at_limit_fraction,
-                    "max_at_torque_limit_joint": s.max_at_limit_joint,
-                    "fell": s.fell,
-                    "passed": r.passed,
-                })
-            };
-            let mut record = json.clone();
-            record["physics"] = serde_json::json!({
-                "cycles": args.sim_cycles,
-                "chosen": run_json(&chosen_run),
-                "default": run_json(&default_run),
-            });
-            println!(
-                "  elbow distance in physics (friction {}): chosen {:.4} m {:.1} mm per cycle at \
-                 {:.1} mm/s, {:.1} % at a torque limit; default {:.4} m {:.1} mm per cycle at \
-                 {:.1} mm/s, {:.1} %",
-                chosen_run.settings.friction,
-                model.chain.elbow_distance,
-                1e3 * chosen_run.summary.forward_per_cycle_m,
-                1e3 * chosen_run.summary.mean_speed_m_s,
-                100.0 * chosen_run.summary.max_at_limit_fraction,
-                reference_design.model.chain.elbow_distance,
-                1e3 * default_run.summary.forward_per_cycle_m,
-                1e3 * default_run.summary.mean_speed_m_s,
-                100.0 * default_run.summary.max_at_limit_fraction,
-            );
+        if let (Some((json, _)), Some((chosen_run, default_run))) = (&search_record, compared) {
+            let (record, line) = elbow_search::physics_record(json, &chosen_run, &default_run);
+            println!("{line}");
             let path = dir.join("elbow-distance.json");
             super::write_file(&path, serde_json::to_string_pretty(&record)?.as_bytes())?;
             println!("    -> {}", path.display());
@@ -368,10 +332,15 @@ fn physics(
     let path = dir.join("sim.json");
     super::write_file(&path, serde_json::to_string_pretty(&file)?.as_bytes())?;
     println!(
-        "  physics check (rapier, {} cycles at {} frictions, and the best nominal stroke's cycle \
+        "  physics check (rapier, {} cycles at {} frictions, and the best nominal stroke's {} \
          at {}, {:.1} s): {} -> {}",
         cycles,
         file.runs.len(),
+        if reference_run.is_some() {
+            "and the middle d_e's cycles"
+        } else {
+            "cycle"
+        },
         chosen.friction,
         started.elapsed().as_secs_f64(),
         if file.passed {

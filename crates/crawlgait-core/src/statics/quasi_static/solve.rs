@@ -68,7 +68,8 @@ pub fn solve_loaded_into(
             actual: load.len(),
         });
     }
-    for (k, value) in load.iter().enumerate() {
+    // The names are formatted only for the error (this runs for every solve).
+    if let Some((k, value)) = load.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         crate::error::ensure_finite(&format!("generalized load entry {k}"), *value)?;
     }
     solve_with(
@@ -336,11 +337,19 @@ fn check_contacts(model: &RobotModel, contacts: &[Contact]) -> Result<()> {
                 unit: "",
             });
         }
+        // The names are formatted only for the error (this runs for every solve).
         for (axis, v) in ["x", "y", "z"].iter().zip(contact.point.iter()) {
-            crate::error::ensure_finite(&format!("contact {} point {axis}", contact.name), *v)?;
+            if !v.is_finite() {
+                crate::error::ensure_finite(&format!("contact {} point {axis}", contact.name), *v)?;
+            }
         }
         for (axis, v) in ["x", "y", "z"].iter().zip(contact.normal.iter()) {
-            crate::error::ensure_finite(&format!("contact {} normal {axis}", contact.name), *v)?;
+            if !v.is_finite() {
+                crate::error::ensure_finite(
+                    &format!("contact {} normal {axis}", contact.name),
+                    *v,
+                )?;
+            }
         }
     }
     Ok(())
