@@ -113,6 +113,10 @@ fn run_writes_a_self_contained_report() {
         );
     }
     assert!(html.contains("href=\"settings.toml\""));
+    // The run searched its elbow distance: the search's curves are drawn.
+    for id in ["plot-elbow-0", "plot-elbow-1"] {
+        assert!(html.contains(&format!("id=\"{id}\"")), "no {id}");
+    }
     // The run's physics check reaches the report: simulated torques beside the quasi-static.
     assert!(html.contains("and simulated over the last simulated cycle, from sim.json"));
     let checks: serde_json::Value =

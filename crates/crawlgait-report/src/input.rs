@@ -66,6 +66,34 @@ pub struct GenerationEntry {
     pub run: u64,
 }
 
+/// One evaluated candidate of the elbow distance's search (`gait.json`'s
+/// `elbow_distance_search.candidates`).
+#[derive(Debug, Clone, Deserialize)]
+pub struct ElbowCandidateEntry {
+    /// The distance (m).
+    pub elbow_distance_m: f64,
+    /// The screening gait's torque cost (N^2 m^2 s).
+    pub torque_cost_n2m2s: f64,
+    /// Zero violations.
+    pub feasible: bool,
+    /// Unplayable failed checks of its cycle (`u64::MAX` without a cycle).
+    pub cycle_failures: u64,
+    /// The planned speed of its cycle (m/s), absent without a cycle.
+    #[serde(default)]
+    pub speed_m_s: Option<f64>,
+}
+
+/// The elbow distance's search (`gait.json`'s `elbow_distance_search`).
+#[derive(Debug, Clone, Deserialize)]
+pub struct ElbowSearchEntry {
+    /// The chosen distance (m).
+    pub chosen_elbow_distance_m: f64,
+    /// The default distance, the reference (m).
+    pub default_elbow_distance_m: f64,
+    /// Every evaluated candidate, by distance.
+    pub candidates: Vec<ElbowCandidateEntry>,
+}
+
 /// `gait.json`, as `crawlgait optimize --out` and `crawlgait run` write it.
 #[derive(Debug, Clone)]
 pub struct GaitFile {
@@ -88,6 +116,8 @@ pub struct GaitFile {
     /// The toe-to-elbow distance the gait was designed for (m); absent in files written before
     /// it was recorded.
     pub elbow_distance_m: Option<f64>,
+    /// The search of that distance, when it was searched.
+    pub elbow_distance_search: Option<ElbowSearchEntry>,
 }
 
 /// One failed check of `checks.json`.
@@ -231,6 +261,18 @@ fn field<T: DeserializeOwned>(file: &str, value: &serde_json::Value, name: &str)
         .map_err(|e| Error::bad_file(file, format!("field '{name}' is malformed: {e}")))
 }
 
+/// A field that may be absent or null (files written before it existed); malformed is an error.
+fn optional_field<T: DeserializeOwned>(
+    file: &str,
+    value: &serde_json::Value,
+    name: &str,
+) -> Result<Option<T>> {
+    match value.get(name) {
+        None | Some(serde_json::Value::Null) => Ok(None),
+        Some(_) => field(file, value, name).map(Some),
+    }
+}
+
 fn check_lengths(
     file: &str,
     field: &str,
@@ -262,10 +304,8 @@ impl GaitFile {
             parameters: field(FILE, &v, "parameters")?,
             parameterization: field(FILE, &v, "parameterization")?,
             trajectory: field(FILE, &v, "trajectory")?,
-            elbow_distance_m: match v.get("elbow_distance_m") {
-                None | Some(serde_json::Value::Null) => None,
-                Some(_) => Some(field(FILE, &v, "elbow_distance_m")?),
-            },
+            elbow_distance_m: optional_field(FILE, &v, "elbow_distance_m")?,
+            elbow_distance_search: optional_field(FILE, &v, "elbow_distance_search")?,
         };
         let t = &gait.trajectory;
         check_lengths(

@@ -7,7 +7,7 @@ use crawlgait_core::statics::table::{PoseStatus, TorqueTable};
 use crawlgait_core::units::rad_to_deg;
 
 use super::figure;
-use crate::input::{GenerationEntry, ReportInput};
+use crate::input::{ElbowCandidateEntry, ElbowSearchEntry, GenerationEntry, ReportInput};
 use crate::plots::{Cell, HeatMap, Line, LinePlot, PALETTE, heat_map, line_plot};
 use crate::{Error, Result};
 
@@ -70,9 +70,72 @@ pub fn closed_chain(input: &ReportInput) -> Result<String> {
         );
     }
     s.push_str("</div>\n");
+    if let Some(search) = &input.gait.elbow_distance_search {
+        s += &elbow_search(search)?;
+    }
     s += &convergence(&input.gait.history)?;
     s += &torque_map(input)?;
     s.push_str("</section>\n");
+    Ok(s)
+}
+
+/// The elbow distance's search: each candidate's screening torque cost and planned speed over
+/// d_e, the playable ones (feasible, no unplayable failed check of their cycle) apart.
+fn elbow_search(search: &ElbowSearchEntry) -> Result<String> {
+    let mm = |d: f64| 1e3 * d;
+    let playable = |c: &&ElbowCandidateEntry| c.feasible && c.cycle_failures == 0;
+    let points = |keep: &dyn Fn(&&ElbowCandidateEntry) -> bool,
+                  value: &dyn Fn(&ElbowCandidateEntry) -> Option<f64>| {
+        search
+            .candidates
+            .iter()
+            .filter(|c| keep(c))
+            .filter_map(|c| value(c).map(|v| (mm(c.elbow_distance_m), v)))
+            .collect::<Vec<_>>()
+    };
+    let torque = |c: &ElbowCandidateEntry| Some(c.torque_cost_n2m2s);
+    let speed = |c: &ElbowCandidateEntry| c.speed_m_s.map(|v| 1e3 * v);
+    let mut s = format!(
+        "<h3>The toe-to-elbow distance, searched with the gait</h3>\n<p>Each candidate d_e with \
+         its own torque table, a screening optimization and its whole cycle built and checked; \
+         ranked feasible first, then by the cycle's unplayable failed checks (a joint beyond a \
+         limit, a body in the floor), then by torque cost. Chosen: {:.4} m; the default (the \
+         middle of the reachable interval): {:.4} m. Dashed: every candidate; solid: the \
+         playable ones.</p>\n<div class=\"row\">\n",
+        search.chosen_elbow_distance_m, search.default_elbow_distance_m
+    );
+    for (k, (title, y_label, value)) in [
+        (
+            "screening torque cost over d_e",
+            "torque cost (N^2 m^2 s)",
+            &torque as &dyn Fn(&ElbowCandidateEntry) -> Option<f64>,
+        ),
+        ("planned speed over d_e", "speed (mm/s)", &speed),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let plot = LinePlot {
+            title: title.to_string(),
+            x_label: "d_e (mm)".into(),
+            y_label: y_label.into(),
+            lines: vec![
+                Line::dashed("every candidate", points(&|_| true, value), PALETTE[1]),
+                Line::solid("playable", points(&playable, value), PALETTE[0]),
+            ],
+            limits: Vec::new(),
+            size: (400, 260),
+        };
+        s += &figure(
+            &format!("elbow-{k}"),
+            &line_plot(&plot)?,
+            &format!(
+                "{title}, the chosen d_e {:.1} mm",
+                mm(search.chosen_elbow_distance_m)
+            ),
+        );
+    }
+    s.push_str("</div>\n");
     Ok(s)
 }
 
