@@ -53,6 +53,50 @@ fn show(name: &str, d: Duration) {
     }
 }
 
+/// The elbow distance searched with the gait, as `crawlgait run` does it by default (Table 1,
+/// the run's settings and evaluation budget): once, it takes seconds.
+fn elbow_search_bench(model: &CrawlModel, grid: &Grid3, statics: &StaticsSettings) -> Result<()> {
+    let config = crate::config::RunConfig::default();
+    let cost_of = |m: &CrawlModel, t: &crawlgait_core::statics::table::TorqueTable| {
+        super::setup::cost_model_from(m, t, &config.cost)
+    };
+    let design_with = |c: &CostModel, budget: u64| {
+        super::optimize::design(
+            c,
+            &config.optimizer.kind,
+            config.optimizer.tuning(),
+            config.optimizer.seed,
+            Some(budget),
+            true,
+        )
+    };
+    let inputs = super::elbow_search::Inputs {
+        model,
+        interval: super::elbow_search::search_interval(model, grid)?,
+        grid,
+        statics,
+        cycle: &config.cycle,
+        max_evaluations: config.optimizer.max_evaluations,
+        cost: &cost_of,
+        design: &design_with,
+        quiet: true,
+    };
+    let start = Instant::now();
+    let searched = super::elbow_search::search(&inputs)?;
+    show(
+        &format!(
+            "elbow distance search as run does it, {} candidates",
+            searched.json["evaluated_candidates"]
+        ),
+        start.elapsed(),
+    );
+    println!(
+        "  chose d_e {:.4} m",
+        searched.chosen.model.chain.elbow_distance
+    );
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: &BenchCommand) -> Result<()> {
     if args.repeats == 0 || args.repeats > 1000 {
@@ -127,6 +171,7 @@ pub fn run(args: &BenchCommand) -> Result<()> {
         &format!("torque table, {} poses (target 0.5 s)", grid.len()),
         start.elapsed(),
     );
+    elbow_search_bench(&model, &grid, &settings)?;
     let seed = Seed12 {
         alpha_start_rad: deg_to_rad(-45.0),
         alpha_end_rad: deg_to_rad(-88.0),
