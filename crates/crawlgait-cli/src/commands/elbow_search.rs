@@ -106,6 +106,17 @@ struct CycleRecord {
     kinds: std::collections::BTreeMap<String, u64>,
     forward_per_cycle_m: f64,
     speed_m_s: f64,
+    duration_s: f64,
+    /// Every failed check, the unplayable ones and the others.
+    failed_checks: usize,
+    lowest_point_m: f64,
+}
+
+impl CycleRecord {
+    /// The unplayable failed checks.
+    fn failures(&self) -> u64 {
+        self.kinds.values().sum()
+    }
 }
 
 /// The checks that make a cycle unplayable: beyond a joint's position, velocity or torque
@@ -154,6 +165,9 @@ fn cycle_failures(
         kinds,
         forward_per_cycle_m: checked.cycle.forward_distance_m,
         speed_m_s: checked.cycle.speed_m_s,
+        duration_s: checked.cycle.duration_s,
+        failed_checks: checked.report.violations.len(),
+        lowest_point_m: checked.report.lowest_point_m,
     })
 }
 
@@ -186,30 +200,16 @@ fn table_for(inputs: &Inputs<'_>, model: &CrawlModel) -> Result<(TorqueTable, f6
 /// The forward distance per cycle (m), speed (m/s) and failed checks of a design's optimized
 /// gait's cycle, or the reason it cannot be built.
 fn cycle_figures(inputs: &Inputs<'_>, d: &Design) -> Value {
-    match super::gait::checked_cycle(
-        &d.model,
-        &d.cost.parameterization,
-        &d.outcome.optimized.result.x,
-        inputs.cycle,
-        1,
-    ) {
-        Ok(c) => {
-            let unplayable_count = c
-                .report
-                .violations
-                .iter()
-                .filter(|v| unplayable(v.kind))
-                .count();
-            json!({
-                "forward_per_cycle_m": c.cycle.forward_distance_m,
-                "cycle_duration_s": c.cycle.duration_s,
-                "speed_m_s": c.cycle.speed_m_s,
-                "cycle_failures": unplayable_count,
-                "cycle_failed_checks_all": c.report.violations.len(),
-                "lowest_body_point_m": c.report.lowest_point_m,
-            })
-        }
-        Err(e) => json!({ "cycle_error": format!("{e:#}") }),
+    match cycle_failures(inputs, &d.model, &d.cost, &d.outcome) {
+        Ok(r) => json!({
+            "forward_per_cycle_m": r.forward_per_cycle_m,
+            "cycle_duration_s": r.duration_s,
+            "speed_m_s": r.speed_m_s,
+            "cycle_failures": r.failures(),
+            "cycle_failed_checks_all": r.failed_checks,
+            "lowest_body_point_m": r.lowest_point_m,
+        }),
+        Err(e) => json!({ "cycle_error": e }),
     }
 }
 
@@ -288,7 +288,7 @@ pub fn search(inputs: &Inputs<'_>) -> Result<Searched> {
             torque_cost: b.torque_cost,
             violation_measure: b.violation_measure,
             cycle_failures: match &failures {
-                Ok(r) => r.kinds.values().sum(),
+                Ok(r) => r.failures(),
                 Err(_) => u64::MAX,
             },
         };
