@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::config::ElbowDistanceSetting;
+use crate::config::{ColladaUpAxis, ElbowDistanceSetting};
 
 /// Design, optimize, check and export "Projected Profile" crawl gaits for humanoid robots.
 #[derive(Debug, Parser)]
@@ -62,6 +62,11 @@ pub struct SimulateCommand {
     /// The robot.
     #[command(flatten)]
     pub robot: RobotChoice,
+    /// A robot profile whose frames and collision shapes complete the robot's model (needed
+    /// for a URDF whose collision meshes are not shipped, e.g. the official Nao URDF with
+    /// `--profile nao`).
+    #[arg(long, value_name = "nao|PATH.toml")]
+    pub profile: Option<String>,
     /// The motion: a crawlgait trajectory JSON file (`cycle.json` of `crawlgait run`, or
     /// `crawlgait gait --format json`).
     #[arg(long, value_name = "FILE")]
@@ -245,6 +250,18 @@ pub struct RunCommand {
     /// An embedded robot name (`nao`) or a path to a URDF file (default nao).
     #[arg(long)]
     pub robot: Option<String>,
+    /// Whether to replace each physically invalid inertia tensor of the URDF by the nearest
+    /// valid one (default false; see `crawlgait robot --help`).
+    #[arg(long, value_name = "true|false")]
+    pub repair_inertia: Option<bool>,
+    /// Whether a link whose collision meshes cannot be found or read gets the box of its mass
+    /// and inertia (default false).
+    #[arg(long, value_name = "true|false")]
+    pub shapes_from_inertia: Option<bool>,
+    /// What a COLLADA collision mesh's <up_axis> does (default ignore; see `crawlgait robot
+    /// --help`).
+    #[arg(long, value_enum)]
+    pub collada_up_axis: Option<ColladaUpAxis>,
     /// The robot profile: `nao` (embedded) or a path to a TOML file. Defaults to `nao` for the
     /// embedded Nao; required when --robot is a URDF path.
     #[arg(long, value_name = "nao|PATH.toml")]
@@ -361,6 +378,20 @@ pub struct RobotChoice {
     /// An embedded robot name (`nao`) or a path to a URDF file.
     #[arg(long, default_value = "nao")]
     pub robot: String,
+    /// Replace each physically invalid inertia tensor of the URDF by the nearest valid one (a
+    /// note states each change); without it such a tensor is a note, and an error where a result
+    /// depends on it (simulation, the torque check with inertia).
+    #[arg(long)]
+    pub repair_inertia: bool,
+    /// Give a link whose collision meshes cannot be found or read the box of its mass and
+    /// inertia (a note names each).
+    #[arg(long)]
+    pub shapes_from_inertia: bool,
+    /// What a COLLADA collision mesh's <up_axis> does: `ignore` (the default, as rviz, Pinocchio
+    /// and Gazebo read meshes) or `z-up` (rotated so the declared up axis is +z; example-robot-data's
+    /// iCub meshes need it).
+    #[arg(long, value_enum, default_value_t = ColladaUpAxis::Ignore)]
+    pub collada_up_axis: ColladaUpAxis,
 }
 
 /// `crawlgait robot`.

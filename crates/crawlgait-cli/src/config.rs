@@ -48,6 +48,12 @@ pub struct RunConfig {
 pub struct RobotSection {
     /// An embedded robot name (`nao`) or a path to a URDF file.
     pub robot: String,
+    /// Replace each physically invalid inertia tensor by the nearest valid one.
+    pub repair_inertia: bool,
+    /// A link whose collision meshes cannot be found or read gets the box of its inertia.
+    pub shapes_from_inertia: bool,
+    /// What a COLLADA collision mesh's `<up_axis>` does: `ignore` or `z-up`.
+    pub collada_up_axis: ColladaUpAxis,
     /// `nao` or a path to a profile TOML file; unset: `nao` for the embedded Nao.
     pub profile: Option<String>,
     /// Horizontal toe-to-elbow distance d_e (m); `"auto"` (the default of `run`): searched with
@@ -55,6 +61,30 @@ pub struct RobotSection {
     /// the middle of the interval over which the whole Table 1 grid is reachable (the default of
     /// the other commands). Unset: `auto`.
     pub elbow_distance_m: Option<ElbowDistanceSetting>,
+}
+
+/// `--collada-up-axis` and `robot.collada_up_axis`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+pub enum ColladaUpAxis {
+    /// Coordinates as written, whatever `<up_axis>` says (rviz, Pinocchio, Gazebo).
+    #[default]
+    #[serde(rename = "ignore")]
+    #[value(name = "ignore")]
+    Ignore,
+    /// Rotated so that the declared up axis is +z.
+    #[serde(rename = "z-up")]
+    #[value(name = "z-up")]
+    ZUp,
+}
+
+impl ColladaUpAxis {
+    /// The mesh reader's setting.
+    pub fn handling(self) -> crawlgait_core::model::mesh::UpAxisHandling {
+        match self {
+            Self::Ignore => crawlgait_core::model::mesh::UpAxisHandling::Ignore,
+            Self::ZUp => crawlgait_core::model::mesh::UpAxisHandling::ConvertToZUp,
+        }
+    }
 }
 
 /// `--elbow-distance` and `robot.elbow_distance_m`: metres, `auto` or `middle`.
@@ -136,6 +166,9 @@ impl Default for RobotSection {
     fn default() -> Self {
         Self {
             robot: "nao".into(),
+            repair_inertia: false,
+            shapes_from_inertia: false,
+            collada_up_axis: ColladaUpAxis::Ignore,
             profile: None,
             elbow_distance_m: None,
         }

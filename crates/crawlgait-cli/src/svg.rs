@@ -46,18 +46,7 @@ pub struct SideView {
 
 /// Escapes text for an XML text node or attribute.
 pub fn escape_xml(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
+    crawlgait_core::io::escape_markup(text)
 }
 
 /// The largest of 10, 20, 50, 100, 200, 500 mm not longer than `max_length` (m); 10 mm at least.

@@ -45,6 +45,25 @@ pub enum Error {
         /// Why it is refused.
         reason: String,
     },
+    /// Several problems in one robot file, all reported at once (one per line).
+    #[error("{source_name}: {} problems:{}", .problems.len(), .problems.iter().map(|p| format!("\n  - {p}")).collect::<String>())]
+    UrdfProblems {
+        /// The file name.
+        source_name: String,
+        /// Each problem, as a sentence naming the element, field and value.
+        problems: Vec<String>,
+    },
+    /// A link's inertia is not physically valid where a result depends on it (simulation,
+    /// inverse dynamics).
+    #[error("{source_name}: {purpose} needs physically valid inertias, and {}: repair them with --repair-inertia (the nearest valid tensor; each change is reported) or fix the URDF", .problems.join("; "))]
+    InvalidInertia {
+        /// The file name.
+        source_name: String,
+        /// What needs the inertias.
+        purpose: String,
+        /// Per link, what is wrong.
+        problems: Vec<String>,
+    },
     /// A name that does not exist (joint, link, frame, robot, optimizer, ...).
     #[error("unknown {kind} '{name}'{}", if .known.is_empty() { String::new() } else { format!(" (known: {})", .known) })]
     Unknown {

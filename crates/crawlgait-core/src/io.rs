@@ -1,4 +1,5 @@
-//! File output that never leaves a half-written file behind.
+//! File output that never leaves a half-written file behind, file input, and the escaping of
+//! text written into XML, SVG or HTML.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -65,4 +66,20 @@ mod tests {
         let err = write_atomic(path, b"x").unwrap_err().to_string();
         assert!(err.contains("x.txt"), "{err}");
     }
+}
+
+/// Escapes text for an XML, SVG or HTML text node or attribute value.
+pub fn escape_markup(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
 }

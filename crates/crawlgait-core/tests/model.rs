@@ -434,18 +434,31 @@ fn nan_mass_is_refused() {
 }
 
 #[test]
-fn indefinite_inertia_is_refused() {
-    let e = error_of(&two_links("1", "-0.05", "a"));
+fn an_indefinite_inertia_is_a_note_and_an_error_where_it_matters() {
+    let model =
+        crawlgait_core::model::urdf::from_urdf_str(&two_links("1", "-0.05", "a"), "test.urdf")
+            .unwrap();
+    let problems = model.inertia_problems().join("\n");
     assert!(
-        e.contains("link 'b'") && e.contains("positive semi-definite"),
+        problems.contains("link 'b'") && problems.contains("positive semi-definite"),
+        "{problems}"
+    );
+    let e = model
+        .require_valid_inertia("the physics simulation")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("test.urdf") && e.contains("link 'b'") && e.contains("--repair-inertia"),
         "{e}"
     );
 }
 
 #[test]
 fn triangle_inequality_is_checked() {
-    let e = error_of(&two_links("1", "0.05", "a"));
-    assert!(e.contains("triangle inequality"), "{e}");
+    let model =
+        crawlgait_core::model::urdf::from_urdf_str(&two_links("1", "0.05", "a"), "test.urdf")
+            .unwrap();
+    assert!(model.inertia_problems()[0].contains("triangle inequality"));
 }
 
 #[test]

@@ -96,6 +96,7 @@ impl<'m> RobotWorld<'m> {
     ) -> Result<Self> {
         settings.validate()?;
         model.check_configuration(q)?;
+        model.require_valid_inertia("the physics simulation")?;
         let robot = || model.name().to_string();
         if model.collisions().is_empty() {
             return Err(SimError::Model {

@@ -30,7 +30,7 @@ use crawlgait_core::model::RobotModel;
 use crawlgait_core::model::nao::EMBEDDED_ROBOTS;
 use crawlgait_core::units::deg_to_rad;
 
-use crate::args::{Cli, Command, CrawlModelChoice, PoseAnglesDeg};
+use crate::args::{Cli, Command, CrawlModelChoice, PoseAnglesDeg, RobotChoice};
 use crate::config::ElbowDistanceSetting;
 
 /// Runs the chosen subcommand.
@@ -50,9 +50,28 @@ pub fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-/// Loads the robot named on the command line.
-pub fn load_robot(spec: &str) -> Result<Arc<RobotModel>> {
-    crawlgait_core::model::load_robot(spec).with_context(|| format!("loading robot {spec:?}"))
+/// Loads the robot named on the command line, and prints what the user should know about how
+/// its file was read (elements left out, meshes not found, repairs) on standard error.
+pub fn load_robot(choice: &RobotChoice) -> Result<Arc<RobotModel>> {
+    let spec = &choice.robot;
+    let options = crawlgait_core::model::urdf::UrdfOptions {
+        repair_inertia: choice.repair_inertia,
+        shapes_from_inertia: choice.shapes_from_inertia,
+        collada_up_axis: choice.collada_up_axis.handling(),
+    };
+    let model = crawlgait_core::model::load_robot_with(spec, options)
+        .with_context(|| format!("loading robot {spec:?}"))?;
+    for note in model.notes() {
+        eprintln!("note: {}: {note}", model.source());
+    }
+    for problem in model.inertia_problems() {
+        eprintln!(
+            "note: {}: {problem} (not used by kinematics and statics; the simulation and the \
+             torque check with inertia refuse it: --repair-inertia)",
+            model.source()
+        );
+    }
+    Ok(model)
 }
 
 /// A crawl model built from the command line, with where it came from.
@@ -200,14 +219,14 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
         (None, true) => "nao".to_string(),
         (None, false) => {
             // Load the robot first so that a wrong path or name is reported as such.
-            load_robot(&robot_spec)?;
+            load_robot(&choice.robot)?;
             bail!(
                 "--robot {robot_spec:?} is a URDF file: give its profile with --profile PATH.toml \
                  (or --profile nao if it is the Nao's URDF)"
             );
         }
     };
-    let robot = load_robot(&robot_spec)?;
+    let robot = load_robot(&choice.robot)?;
     let profile = if embedded && profile_spec.eq_ignore_ascii_case("nao") {
         RobotProfile::nao()
     } else {

@@ -90,6 +90,9 @@ pub fn write_report(dir: &Path, out: &Path, cycles: usize) -> Result<Written> {
     let loaded = super::load_crawl_model(&CrawlModelChoice {
         robot: RobotChoice {
             robot: settings.robot.robot.clone(),
+            repair_inertia: settings.robot.repair_inertia,
+            shapes_from_inertia: settings.robot.shapes_from_inertia,
+            collada_up_axis: settings.robot.collada_up_axis,
         },
         profile: settings.robot.profile.clone(),
         // The distance the gait was designed for, as gait.json records it (a searched one is

@@ -13,7 +13,7 @@ use crate::args::RobotArgs;
 
 /// Runs the command.
 pub fn run(args: &RobotArgs) -> Result<()> {
-    let model = super::load_robot(&args.robot.robot)?;
+    let model = super::load_robot(&args.robot)?;
     let text = if args.json {
         serde_json::to_string_pretty(&describe_json(&model))? + "\n"
     } else {

@@ -54,6 +54,9 @@ pub fn run(args: &RunCommand) -> Result<()> {
     let choice = CrawlModelChoice {
         robot: RobotChoice {
             robot: settings.robot.robot.clone(),
+            repair_inertia: settings.robot.repair_inertia,
+            shapes_from_inertia: settings.robot.shapes_from_inertia,
+            collada_up_axis: settings.robot.collada_up_axis,
         },
         profile: settings.robot.profile.clone(),
         elbow_distance: Some(

@@ -133,7 +133,17 @@ pub fn summary_lines(r: &SimReport) -> Vec<String> {
 /// Runs `crawlgait simulate`.
 pub fn run(args: &SimulateCommand) -> Result<()> {
     let (runs, cycles) = physics_settings(&args.physics, args.friction.as_deref(), args.cycles)?;
-    let robot = load_robot(&args.robot.robot)?;
+    let mut robot = load_robot(&args.robot)?;
+    if let Some(spec) = &args.profile {
+        let profile = crawlgait_core::kinematics::profile::RobotProfile::load(spec)
+            .with_context(|| format!("loading profile {spec:?}"))?;
+        robot = profile.complete_model(&robot).with_context(|| {
+            format!(
+                "completing robot {:?} with profile {spec:?}",
+                args.robot.robot
+            )
+        })?;
+    }
     let motion = Motion::read(&args.motion, &robot)
         .with_context(|| format!("reading motion file {:?}", args.motion))?;
     let bar = cycles_bar(runs.len() * cycles);

@@ -12,6 +12,9 @@ use crate::args::RunCommand;
 /// here, a line in [`RunConfig::apply_flags`] and a key (the tests check all three).
 pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("robot", "robot.robot"),
+    ("repair-inertia", "robot.repair_inertia"),
+    ("shapes-from-inertia", "robot.shapes_from_inertia"),
+    ("collada-up-axis", "robot.collada_up_axis"),
     ("profile", "robot.profile"),
     ("elbow-distance", "robot.elbow_distance_m"),
     ("theta3", "grid.theta3_deg"),
@@ -118,6 +121,21 @@ impl RunConfig {
             };
         }
         take!(f.robot, "robot.robot", self.robot.robot);
+        take!(
+            f.repair_inertia,
+            "robot.repair_inertia",
+            self.robot.repair_inertia
+        );
+        take!(
+            f.shapes_from_inertia,
+            "robot.shapes_from_inertia",
+            self.robot.shapes_from_inertia
+        );
+        take!(
+            f.collada_up_axis,
+            "robot.collada_up_axis",
+            self.robot.collada_up_axis
+        );
         take!(f.profile, "robot.profile", some self.robot.profile);
         take!(f.elbow_distance, "robot.elbow_distance_m", some self.robot.elbow_distance_m);
         for (flag, key, spec, target) in [

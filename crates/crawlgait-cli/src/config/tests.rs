@@ -82,6 +82,9 @@ fn every_run_flag_has_a_key_and_every_key_a_flag() {
 fn sample_value(flag: &str) -> &'static str {
     match flag {
         "robot" => "Nao",
+        "repair-inertia" => "true",
+        "shapes-from-inertia" => "true",
+        "collada-up-axis" => "z-up",
         "profile" => "nao",
         "elbow-distance" => "0.41",
         "theta3" => "0:40:5",

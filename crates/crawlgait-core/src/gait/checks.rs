@@ -329,6 +329,9 @@ pub fn check_motion(
 ) -> Result<MotionReport> {
     settings.validate(robot)?;
     validate_frames(robot, frames)?;
+    if settings.inertia {
+        robot.require_valid_inertia("the torque check with the motion's inertia")?;
+    }
     let defaults;
     let statics = match &settings.statics {
         Some(s) => s,

@@ -302,6 +302,21 @@ impl CrawlModel {
         profile: RobotProfile,
         elbow_distance: ElbowDistance,
     ) -> Result<(Self, Option<(f64, f64)>)> {
+        let robot = profile.complete_model(&robot)?;
+        if robot.collisions().is_empty() {
+            return Err(Error::invalid_parameter(
+                "robot",
+                robot.source(),
+                format!(
+                    "robot {} has no collision geometry (its URDF's collisions are missing, or \
+                     meshes that were not found: see the notes printed when it loaded), so \
+                     nothing can touch or clear the floor; give primitive shapes in the \
+                     profile's [[shapes]] (link, xyz_m, box_m | sphere_radius_m | cylinder_m), \
+                     or load it with --shapes-from-inertia",
+                    robot.name()
+                ),
+            ));
+        }
         profile.validate(&robot)?;
         let joints = resolve_joints(&robot, &profile)?;
         let frames = resolve_frames(&robot, &profile)?;

@@ -7,10 +7,13 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::Arc;
 
+use nalgebra::{IsometryMatrix3, Rotation3, Translation3};
 use serde::{Deserialize, Serialize};
 
-use crate::model::RobotModel;
+use crate::model::{Collision, Frame, RobotModel, Shape};
+use crate::units::deg_to_rad;
 use crate::{Error, Result};
 
 /// The embedded Nao profile text.
@@ -129,6 +132,89 @@ pub struct ContactProfile {
     pub trunk_spheres: Vec<String>,
 }
 
+/// A named point (a frame) on a link, in the link's frame: what a contact, a trunk support or a
+/// resting sphere's centre can be when the URDF has no frame there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileFrame {
+    /// The URDF link it is fixed to.
+    pub link: String,
+    /// Its position in the link's frame (m).
+    pub xyz_m: [f64; 3],
+}
+
+/// A primitive collision shape on a link, for links the URDF gives no usable collision
+/// geometry (meshes that are not shipped). Exactly one of `box_m`, `sphere_radius_m` or
+/// `cylinder_m` (radius, length; along the shape's z axis).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileShape {
+    /// The URDF link.
+    pub link: String,
+    /// The shape's centre in the link's frame (m).
+    #[serde(default)]
+    pub xyz_m: [f64; 3],
+    /// Its orientation, URDF roll-pitch-yaw (degrees).
+    #[serde(default)]
+    pub rpy_deg: [f64; 3],
+    /// A box's full edge lengths (m).
+    #[serde(default)]
+    pub box_m: Option<[f64; 3]>,
+    /// A sphere's radius (m).
+    #[serde(default)]
+    pub sphere_radius_m: Option<f64>,
+    /// A cylinder's radius and length (m).
+    #[serde(default)]
+    pub cylinder_m: Option<[f64; 2]>,
+}
+
+impl ProfileShape {
+    /// The shape, checked: exactly one kind, positive finite sizes.
+    fn shape(&self, index: usize) -> Result<Shape> {
+        let field = |name: &str| format!("shapes[{index}].{name} (link {})", self.link);
+        let positive = |name: &str, v: f64| -> Result<f64> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(Error::invalid_parameter(
+                    field(name),
+                    v,
+                    "must be a positive number of metres",
+                ))
+            }
+        };
+        let shape = match (self.box_m, self.sphere_radius_m, self.cylinder_m) {
+            (Some(b), None, None) => Shape::Box {
+                half_extents: [
+                    positive("box_m", b[0])? / 2.0,
+                    positive("box_m", b[1])? / 2.0,
+                    positive("box_m", b[2])? / 2.0,
+                ],
+            },
+            (None, Some(r), None) => Shape::Sphere {
+                radius: positive("sphere_radius_m", r)?,
+            },
+            (None, None, Some([r, l])) => Shape::Cylinder {
+                radius: positive("cylinder_m", r)?,
+                length: positive("cylinder_m", l)?,
+            },
+            _ => {
+                return Err(Error::invalid_parameter(
+                    field("box_m|sphere_radius_m|cylinder_m"),
+                    "",
+                    "give exactly one of box_m, sphere_radius_m or cylinder_m",
+                ));
+            }
+        };
+        for (name, v) in [("xyz_m", self.xyz_m), ("rpy_deg", self.rpy_deg)] {
+            for x in v {
+                crate::error::ensure_finite(&field(name), x)?;
+            }
+        }
+        Ok(shape)
+    }
+}
+
 /// A robot profile.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -144,6 +230,14 @@ pub struct RobotProfile {
     /// Fixed values (degrees) of joints the planar model does not set; others stay at zero.
     #[serde(default)]
     pub fixed_joints_deg: BTreeMap<String, f64>,
+    /// Named points on links that the contacts may name: added to the robot's frames where it
+    /// has no frame of that name; where it has one, it must lie there (to 1 um).
+    #[serde(default)]
+    pub frames: BTreeMap<String, ProfileFrame>,
+    /// Collision shapes for links that have none in the robot's model (a URDF whose meshes are
+    /// not shipped); a link that has shapes of its own keeps them.
+    #[serde(default)]
+    pub shapes: Vec<ProfileShape>,
 }
 
 impl RobotProfile {
@@ -179,6 +273,104 @@ impl RobotProfile {
         } else {
             Self::from_file(Path::new(spec))
         }
+    }
+
+    /// `robot` with this profile's frames and shapes added where it lacks them (the same model
+    /// when nothing is missing). A profile frame that disagrees with the robot's frame of the
+    /// same name is an error.
+    pub fn complete_model(&self, robot: &Arc<RobotModel>) -> Result<Arc<RobotModel>> {
+        let source = || format!("profile {}", self.name);
+        let mut frames = Vec::new();
+        for (name, f) in &self.frames {
+            let field = format!("frames.{name}");
+            for x in f.xyz_m {
+                crate::error::ensure_finite(&format!("{field}.xyz_m"), x)?;
+            }
+            let link = robot.frame(robot.frame_id(&f.link).map_err(|_| {
+                Error::invalid_parameter(
+                    format!("{field}.link"),
+                    &f.link,
+                    format!(
+                        "robot {} has no link of this name ({})",
+                        robot.name(),
+                        source()
+                    ),
+                )
+            })?);
+            let placement = link.placement
+                * IsometryMatrix3::from_parts(
+                    Translation3::new(f.xyz_m[0], f.xyz_m[1], f.xyz_m[2]),
+                    Rotation3::identity(),
+                );
+            match robot.frame_id(name) {
+                Ok(existing) => {
+                    let e = robot.frame(existing);
+                    let gap =
+                        (e.placement.translation.vector - placement.translation.vector).norm();
+                    if e.body != link.body || gap > 1e-6 {
+                        return Err(Error::invalid_parameter(
+                            field,
+                            format!("{:?} on link {}", f.xyz_m, f.link),
+                            format!(
+                                "robot {} has a frame '{name}' elsewhere ({:.6} m away, or on \
+                                 another body)",
+                                robot.name(),
+                                gap
+                            ),
+                        ));
+                    }
+                }
+                Err(_) => frames.push(Frame {
+                    name: name.clone(),
+                    body: link.body,
+                    placement,
+                }),
+            }
+        }
+        let mut collisions = Vec::new();
+        let mut used_for: Vec<&str> = Vec::new();
+        for (index, s) in self.shapes.iter().enumerate() {
+            let shape = s.shape(index)?;
+            let link = robot.frame(robot.frame_id(&s.link).map_err(|_| {
+                Error::invalid_parameter(
+                    format!("shapes[{index}].link"),
+                    &s.link,
+                    format!(
+                        "robot {} has no link of this name ({})",
+                        robot.name(),
+                        source()
+                    ),
+                )
+            })?);
+            if robot.collisions().iter().any(|c| c.link == s.link) {
+                continue;
+            }
+            let [r, p, y] = s.rpy_deg.map(deg_to_rad);
+            let local = IsometryMatrix3::from_parts(
+                Translation3::new(s.xyz_m[0], s.xyz_m[1], s.xyz_m[2]),
+                Rotation3::from_euler_angles(r, p, y),
+            );
+            used_for.push(&s.link);
+            collisions.push(Collision {
+                link: s.link.clone(),
+                body: link.body,
+                placement: link.placement * local,
+                shape,
+            });
+        }
+        if frames.is_empty() && collisions.is_empty() {
+            return Ok(Arc::clone(robot));
+        }
+        used_for.dedup();
+        let note = (!used_for.is_empty()).then(|| {
+            format!(
+                "{} collision shapes from profile {} for links without collision geometry: {}",
+                collisions.len(),
+                self.name,
+                used_for.join(", ")
+            )
+        });
+        Ok(Arc::new(robot.with_additions(frames, collisions, note)?))
     }
 
     /// Checks every name against `model` and every number's range.

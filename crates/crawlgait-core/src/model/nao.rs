@@ -33,6 +33,11 @@ pub fn nao() -> Arc<RobotModel> {
 
 /// Loads a robot: an embedded one by name (`nao`), or any URDF file by path.
 pub fn load_robot(spec: &str) -> Result<Arc<RobotModel>> {
+    load_robot_with(spec, super::urdf::UrdfOptions::default())
+}
+
+/// [`load_robot`] with URDF reading options (the embedded Nao needs none: it is valid as is).
+pub fn load_robot_with(spec: &str, options: super::urdf::UrdfOptions) -> Result<Arc<RobotModel>> {
     if spec.eq_ignore_ascii_case("nao") {
         return Ok(nao());
     }
@@ -40,7 +45,7 @@ pub fn load_robot(spec: &str) -> Result<Arc<RobotModel>> {
     let looks_like_path =
         spec.contains('/') || spec.contains('\\') || spec.to_ascii_lowercase().ends_with(".urdf");
     if looks_like_path || path.exists() {
-        return Ok(Arc::new(super::urdf::from_urdf_file(path)?));
+        return Ok(Arc::new(super::urdf::from_urdf_file_with(path, options)?));
     }
     Err(Error::Unknown {
         kind: "robot",

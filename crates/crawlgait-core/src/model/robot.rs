@@ -152,6 +152,11 @@ pub struct RobotModel {
     /// For each body, the joints on the path from the root to it, root first.
     pub(crate) supporting_joints: Vec<Vec<usize>>,
     pub(crate) total_mass: f64,
+    /// What the user should know about how the file was read (elements left out, meshes not
+    /// found, tensors repaired).
+    pub(crate) notes: Vec<String>,
+    /// Per link whose inertia tensor is not physically valid, what is wrong with it.
+    pub(crate) inertia_problems: Vec<String>,
 }
 
 impl RobotModel {
@@ -178,6 +183,60 @@ impl RobotModel {
     /// All named frames.
     pub fn frames(&self) -> &[Frame] {
         &self.frames
+    }
+
+    /// What the user should know about how the robot's file was read: elements left out,
+    /// collision meshes not found, inertia tensors repaired. Empty for the embedded Nao.
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// Per link whose inertia tensor is not physically valid (and was not repaired), what is
+    /// wrong with it. Kinematics and statics do not use inertia tensors.
+    pub fn inertia_problems(&self) -> &[String] {
+        &self.inertia_problems
+    }
+
+    /// Fails unless every inertia tensor is physically valid: for `purpose`s whose results
+    /// depend on them (simulation, inverse dynamics).
+    pub fn require_valid_inertia(&self, purpose: &str) -> Result<()> {
+        if self.inertia_problems.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::InvalidInertia {
+                source_name: self.source.clone(),
+                purpose: purpose.to_string(),
+                problems: self.inertia_problems.clone(),
+            })
+        }
+    }
+
+    /// This model with more named frames and collision shapes (a robot profile's contact
+    /// points and the shapes of links the URDF gave none); `note` is added to [`Self::notes`].
+    /// A frame whose name exists already is an error.
+    pub fn with_additions(
+        &self,
+        frames: Vec<Frame>,
+        collisions: Vec<Collision>,
+        note: Option<String>,
+    ) -> Result<RobotModel> {
+        let mut model = self.clone();
+        for frame in frames {
+            if model.frame_index.contains_key(&frame.name) || frame.body >= model.bodies.len() {
+                return Err(Error::invalid_parameter(
+                    "frame",
+                    &frame.name,
+                    "a frame of this name exists already (or its body does not)",
+                ));
+            }
+            model
+                .frame_index
+                .insert(frame.name.clone(), model.frames.len());
+            model.frames.push(frame);
+        }
+        model.collisions.extend(collisions);
+        model.notes.extend(note);
+        Ok(model)
     }
 
     /// The collision shapes.

@@ -8,18 +8,7 @@ pub mod summary;
 
 /// Escapes text for HTML text and attribute values.
 pub fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
+    crawlgait_core::io::escape_markup(text)
 }
 
 /// A plot in its figure, with an id the page's self-check and the tests find it by.
