@@ -237,3 +237,86 @@ fn bad_input_is_a_typed_error_naming_the_value() {
         "{message}"
     );
 }
+
+/// The test humanoid with its shoulder pitch axes tilted `degrees` about z out of the sagittal
+/// plane's normal (mirrored on the right), as the shoulders of Romeo (26.5 deg), iCub and the
+/// Unitree G1 are.
+fn tilted_shoulder_humanoid(degrees: f64) -> Arc<RobotModel> {
+    let text = std::fs::read_to_string(data_file("test_humanoid.urdf")).expect("URDF");
+    let (s, c) = deg_to_rad(degrees).sin_cos();
+    let mut tilted = String::new();
+    for (i, part) in text
+        .split("_shoulder_pitch\" type=\"revolute\">")
+        .enumerate()
+    {
+        if i > 0 {
+            tilted.push_str("_shoulder_pitch\" type=\"revolute\">");
+            // Left first in the file (y > 0): tilt (sin, cos, 0); the right mirrors it.
+            let x = if i == 1 { s } else { -s };
+            let (head, rest) = part.split_once("<axis xyz=\"0 1 0\"/>").expect("axis");
+            tilted.push_str(head);
+            tilted.push_str(&format!("<axis xyz=\"{x} {c} 0\"/>"));
+            tilted.push_str(rest);
+        } else {
+            tilted.push_str(part);
+        }
+    }
+    Arc::new(crawlgait_core::model::urdf::from_urdf_str(&tilted, "tilted.urdf").expect("URDF"))
+}
+
+/// Issue #14 item 4: a shoulder pitch axis tilted out of the sagittal plane is solved with the
+/// other arm joints on the 3-D model, so every pose of the grid closes exactly on the real axes:
+/// toes and forearms on the floor, forearms along +x at the profile's spacing, and the elbow
+/// d_e ahead of the toes.
+#[test]
+fn a_tilted_shoulder_pitch_is_solved_on_the_real_axes() {
+    let (_, profile_text) = humanoid();
+    let profile =
+        RobotProfile::from_toml_str(&profile_text, "test_humanoid.toml").expect("profile");
+    let robot = tilted_shoulder_humanoid(20.0);
+    let (model, _) =
+        CrawlModel::new(robot.clone(), profile.clone(), humanoid_grid_spec()).expect("model");
+    check_humanoid_grid(&model);
+    let mut ws = model.workspace();
+    let pose = closed_chain_pose(&model, &mut ws, radians([20.0, -10.0, -60.0]), TOE_X).unwrap();
+    let c = &model.profile.contacts;
+    for (toe, elbow) in [
+        (&c.toe_center.left, &c.forearms.left[0]),
+        (&c.toe_center.right, &c.forearms.right[0]),
+    ] {
+        let gap =
+            frame_position(&model.robot, &ws, elbow).x - frame_position(&model.robot, &ws, toe).x;
+        assert!(
+            (gap - model.chain.elbow_distance).abs() < 1e-9,
+            "{elbow}: {gap} m"
+        );
+    }
+    // The shoulder pitch the solver found is not the planar angle's mapping: the tilt is real.
+    let j = model.joints.planar[3][0];
+    let planar = model.planar_to_joint(3, pose.planar.theta[4]);
+    assert!(
+        (pose.q[j] - planar).abs() > 1e-3,
+        "{} vs {planar}",
+        pose.q[j]
+    );
+
+    // The closed-form Nao arm cannot: the error says what to use instead.
+    let nao_arm = profile_text.replace("method = \"numerical\"", "method = \"nao\"");
+    let nao_profile = RobotProfile::from_toml_str(&nao_arm, "nao-arm.toml").expect("profile");
+    let e = CrawlModel::new(robot, nao_profile, humanoid_grid_spec())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("20.0 deg") && e.contains("numerical"), "{e}");
+    // Beyond 45 deg even the numerical arm refuses it, naming the joint.
+    let e = CrawlModel::new(
+        tilted_shoulder_humanoid(50.0),
+        profile,
+        humanoid_grid_spec(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("left_shoulder_pitch") && e.contains("50.0 deg"),
+        "{e}"
+    );
+}

@@ -21,7 +21,7 @@ use super::closed_chain::{
     ClosedChain, common_elbow_distance_interval, common_elbow_distance_interval_from,
 };
 use super::forward::{forward_kinematics, frame_placement};
-use super::profile::RobotProfile;
+use super::profile::{ArmMethod, RobotProfile};
 use crate::model::{RobotModel, Workspace};
 use crate::units::deg_to_rad;
 use crate::{Error, Result};
@@ -501,6 +501,10 @@ fn resolve_frames(robot: &RobotModel, profile: &RobotProfile) -> Result<CrawlFra
     })
 }
 
+/// The largest tilt of a shoulder pitch axis out of the sagittal plane's normal that the
+/// numerical arm takes (45 deg; Romeo's is 26.5, iCub's 15, Unitree G1's 16).
+pub const MAX_SHOULDER_TILT_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
 fn derive_geometry(
     robot: &RobotModel,
     profile: &RobotProfile,
@@ -587,12 +591,34 @@ fn derive_geometry(
     for (i, planar_joint) in profile.planar.in_order().into_iter().enumerate() {
         let j = joints.planar[i][side];
         let axis_y = ws.joint_axes[j].y;
-        if (axis_y.abs() - 1.0).abs() > 1e-6 {
+        // The numerical arm solves the shoulder pitch with the other arm joints on the 3-D
+        // model (arm_solver), so its axis may be tilted out of the sagittal plane: the closed
+        // chain's poses stay exact on the real axes. The planar sign and offset then only seed
+        // that solver and drive the arm in the open-chain segments.
+        let tilt = axis_y.abs().clamp(0.0, 1.0).acos();
+        let shoulder_solved_in_3d = i == 3 && profile.arm.method == ArmMethod::Numerical;
+        let allowed = if shoulder_solved_in_3d {
+            MAX_SHOULDER_TILT_RAD
+        } else {
+            // |axis_y| within 1e-6 of 1, as before.
+            (2e-6_f64).sqrt()
+        };
+        if tilt > allowed {
+            let hint = if i == 3 && !shoulder_solved_in_3d {
+                "; a shoulder pitch axis tilted up to 45 deg is solved on the 3-D model with arm \
+                 method = \"numerical\""
+            } else if i == 3 {
+                " (at most 45 deg for the shoulder pitch with the numerical arm)"
+            } else {
+                ""
+            };
             return Err(bad(
                 "planar",
                 robot.joints()[j].name.clone(),
                 format!(
-                    "a planar joint's axis must be perpendicular to the sagittal plane in the zero pose (its y component is {axis_y:.6})"
+                    "a planar joint's axis must be perpendicular to the sagittal plane in the zero \
+                     pose (its y component is {axis_y:.6}, {:.1} deg out of it){hint}",
+                    tilt.to_degrees()
                 ),
             ));
         }
@@ -625,7 +651,6 @@ fn derive_arm_layout(
     joints: &CrawlJoints,
     frames: &CrawlFrames,
 ) -> Result<ArmLayout> {
-    use super::profile::ArmMethod;
     let mut ws = Workspace::new(robot);
     forward_kinematics(
         robot,

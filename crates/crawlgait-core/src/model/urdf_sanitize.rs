@@ -120,13 +120,17 @@ pub(crate) fn sanitize(text: &str, source_name: &str) -> Result<Sanitized> {
                 }
                 let parent = stack.last().map_or("", |o| o.name.as_str());
                 let local = name.local_name.as_str();
+                let written = match &name.prefix {
+                    Some(prefix) => format!("{prefix}:{local}"),
+                    None => local.to_string(),
+                };
                 if parent.is_empty() {
                     if saw_root || local != "robot" || name.prefix.is_some() {
                         return Err(Error::UrdfSyntax {
                             source_name: source_name.to_string(),
                             message: format!(
-                                "the document's root element is <{name}>, not <robot>: this is \
-                                 not a URDF file"
+                                "the document's root element is <{written}>, not <robot>: this \
+                                 is not a URDF file"
                             ),
                         });
                     }
@@ -140,9 +144,9 @@ pub(crate) fn sanitize(text: &str, source_name: &str) -> Result<Sanitized> {
                 if decision != Keep::Yes {
                     if decision == Keep::Noted {
                         let key = if parent.is_empty() {
-                            format!("<{name}>")
+                            format!("<{written}>")
                         } else {
-                            format!("<{name}> in <{parent}>")
+                            format!("<{written}> in <{parent}>")
                         };
                         *left_out.entry(key).or_default() += 1;
                     }
