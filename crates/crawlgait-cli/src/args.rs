@@ -42,6 +42,33 @@ pub enum Command {
     Statics(StaticsArgs),
     /// Write the HTML report of a run folder (one self-contained file, no network).
     Report(ReportCommand),
+    /// Map where the robot's closed chain is feasible over (theta3, theta4, alpha) and the
+    /// toe-to-elbow distance, and suggest a grid and distance for it.
+    Feasibility(FeasibilityArgs),
+}
+
+/// `crawlgait feasibility`.
+#[derive(Debug, Args)]
+pub struct FeasibilityArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotChoice,
+    /// The robot profile: `nao` (embedded) or a path to a TOML file (default nao for the
+    /// embedded Nao; required for a URDF path).
+    #[arg(long, value_name = "nao|PATH.toml")]
+    pub profile: Option<String>,
+    /// Grid spacing of theta3, theta4 and alpha in degrees (0.5 to 30, default 5).
+    #[arg(long, value_name = "DEG", default_value_t = 5.0)]
+    pub step: f64,
+    /// The least feasible share of the suggested grid box (0 to 1, default 0.95).
+    #[arg(long, value_name = "S", default_value_t = 0.95)]
+    pub min_share: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the output to this file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// The physics settings a user may change (the rest are in `crawlgait_sim::SimSettings`, with

@@ -320,3 +320,53 @@ fn a_tilted_shoulder_pitch_is_solved_on_the_real_axes() {
         "{e}"
     );
 }
+
+/// Issue #14 item 5: the feasibility map of the Nao puts the most feasible toe-to-elbow
+/// distance where the Table 1 grid's is (0.40-0.415 m), and the grid it suggests is feasible
+/// where it says: every pose of the box re-solved here, independently of the scan's mask.
+#[test]
+fn the_feasibility_map_suggests_a_grid_that_is_feasible() {
+    use crawlgait_core::kinematics::crawl_pose::LIMIT_TOLERANCE;
+    use crawlgait_core::kinematics::feasibility::{
+        FLOOR_TOLERANCE_M, FeasibilitySettings, feasibility,
+    };
+    let model = nao_model();
+    let settings = FeasibilitySettings::default();
+    let map = feasibility(&model, &settings).expect("map");
+    let best = &map.scans[map.best.expect("a feasible distance")];
+    assert!((0.38..0.43).contains(&best.elbow_distance_m), "{best:?}");
+    let ranges = map.suggested_ranges().expect("a grid");
+    let at = model.with_elbow_distance(best.elbow_distance_m).unwrap();
+    let mut ws = at.workspace();
+    let values = |(lo, hi, step): (f64, f64, f64)| {
+        let n = ((hi - lo) / step).round() as usize;
+        (0..=n).map(move |i| lo + step * i as f64)
+    };
+    let (mut total, mut feasible) = (0usize, 0usize);
+    for theta3 in values(ranges[0]) {
+        for theta4 in values(ranges[1]) {
+            for alpha in values(ranges[2]) {
+                total += 1;
+                if let Ok(pose) = closed_chain_pose(&at, &mut ws, [theta3, theta4, alpha], 0.0) {
+                    feasible += usize::from(
+                        at.robot
+                            .limit_violations(&pose.q, LIMIT_TOLERANCE)
+                            .is_empty()
+                            && pose.lowest_point >= -FLOOR_TOLERANCE_M,
+                    );
+                }
+            }
+        }
+    }
+    let (grid, share) = map.suggestion.unwrap();
+    assert_eq!(total, grid.len());
+    assert_eq!((share * total as f64).round() as usize, feasible);
+    assert!(share >= settings.min_share, "{share}");
+    // The knee range starts where the Nao's knee limit allows (-5.29 deg -> -5 on the grid).
+    assert!((ranges[0].0.to_degrees() - -5.0).abs() < 1e-6, "{ranges:?}");
+    let flags = map.suggested_flags().unwrap();
+    assert!(
+        flags.contains("--theta3 -5:") && flags.contains("--elbow-distance 0."),
+        "{flags}"
+    );
+}

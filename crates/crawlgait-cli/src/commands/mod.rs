@@ -3,6 +3,7 @@
 
 mod bench;
 mod elbow_search;
+mod feasibility;
 pub mod gait;
 mod optimize;
 mod pose;
@@ -47,6 +48,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Statics(args) => statics::run(&args),
         Command::Report(args) => report::run(&args),
+        Command::Feasibility(args) => feasibility::run(&args),
     }
 }
 
@@ -169,7 +171,7 @@ impl LoadedCrawlModel {
     }
 }
 
-fn is_embedded_robot(spec: &str) -> bool {
+pub fn is_embedded_robot(spec: &str) -> bool {
     EMBEDDED_ROBOTS
         .iter()
         .any(|name| spec.eq_ignore_ascii_case(name))
@@ -233,13 +235,57 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
         RobotProfile::load(&profile_spec)
             .with_context(|| format!("loading profile {profile_spec:?}"))?
     };
-    let (model, reachable_elbow_distance) = match given {
-        Some(d) => CrawlModel::new(robot, profile, ElbowDistance::Given(d)),
-        None => crate::elbow_distance_cache::default_model(robot, profile, ElbowDistance::table1()),
-    }
-    .with_context(|| {
-        format!("setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl")
-    })?;
+    let result = match given {
+        Some(d) => CrawlModel::new(robot.clone(), profile.clone(), ElbowDistance::Given(d)),
+        None => crate::elbow_distance_cache::default_model(
+            robot.clone(),
+            profile.clone(),
+            ElbowDistance::table1(),
+        ),
+    };
+    let (model, reachable_elbow_distance) = match result {
+        Ok(built) => built,
+        // The default distance is set by the Nao's Table 1 grid: for a robot that cannot reach
+        // it, say which flags to give and to what, from the robot's own feasibility map.
+        Err(e @ crawlgait_core::Error::InvalidParameter { .. })
+            if given.is_none() && e.to_string().starts_with("invalid --elbow-distance") =>
+        {
+            let suggestion = CrawlModel::new(robot, profile, ElbowDistance::Given(0.1))
+                .and_then(|(m, _)| {
+                    // A coarse map: a hint in seconds, not minutes, for numerical arms.
+                    let coarse = crawlgait_core::kinematics::feasibility::FeasibilitySettings {
+                        step: crawlgait_core::units::deg_to_rad(10.0),
+                        ..Default::default()
+                    };
+                    crawlgait_core::kinematics::feasibility::feasibility(&m, &coarse)
+                })
+                .ok()
+                .and_then(|map| map.suggested_flags());
+            let hint = match suggestion {
+                Some(flags) => format!(
+                    "the default toe-to-elbow distance is set by the seed's Table 1 grid (the \
+                     Nao's), which this robot cannot reach with one distance; its own \
+                     feasibility map at 10 deg (`crawlgait feasibility` for a finer one) suggests: {flags}"
+                ),
+                None => "the default toe-to-elbow distance is set by the seed's Table 1 grid (the \
+                         Nao's), which this robot cannot reach, and `crawlgait feasibility` finds \
+                         no feasible pose at any distance"
+                    .to_string(),
+            };
+            return Err(anyhow::Error::new(e).context(hint)).with_context(|| {
+                format!(
+                    "setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl"
+                )
+            });
+        }
+        Err(e) => {
+            return Err(anyhow::Error::new(e)).with_context(|| {
+                format!(
+                    "setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl"
+                )
+            });
+        }
+    };
     Ok((
         LoadedCrawlModel {
             model,

@@ -7,6 +7,7 @@ pub mod center_of_mass;
 pub mod closed_chain;
 pub mod crawl_model;
 pub mod crawl_pose;
+pub mod feasibility;
 pub mod forward;
 pub mod inverse_dynamics;
 pub mod jacobian;

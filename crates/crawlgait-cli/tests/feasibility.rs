@@ -1,0 +1,93 @@
+//! `crawlgait feasibility` end to end, and the hint an unreachable default grid gives.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn the_feasibility_map_of_the_nao_suggests_a_grid_and_distance() {
+    let map = json(&succeed(&["feasibility", "--json"]));
+    let suggestion = &map["suggestion"];
+    let d = number(&suggestion["elbow_distance_m"]);
+    assert!((0.38..0.43).contains(&d), "{d}");
+    assert!(number(&suggestion["feasible_share"]) >= 0.95);
+    // The scan's best distance is the one with the most feasible poses.
+    let most = map["scans"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| number(&s["feasible"]))
+        .fold(0.0, f64::max);
+    let at_best = map["scans"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| (number(&s["elbow_distance_m"]) - d).abs() < 1e-12)
+        .unwrap();
+    assert!((number(&at_best["feasible"]) - most).abs() < 0.5);
+    // The flags it suggests are ones `pose` takes.
+    let flags = suggestion["flags"].as_str().unwrap().to_string();
+    let words: Vec<&str> = flags.split_whitespace().collect();
+    let get = |flag: &str| {
+        let i = words.iter().position(|w| *w == flag).unwrap();
+        words[i + 1].to_string()
+    };
+    let theta3_min = get("--theta3").split(':').next().unwrap().to_string();
+    let theta4_min = get("--theta4").split(':').next().unwrap().to_string();
+    let alpha_min = get("--alpha").split(':').next().unwrap().to_string();
+    let elbow = get("--elbow-distance");
+    succeed(&[
+        "pose",
+        "--theta3",
+        &theta3_min,
+        "--theta4",
+        &theta4_min,
+        "--alpha",
+        &alpha_min,
+        "--elbow-distance",
+        &elbow,
+    ]);
+}
+
+#[test]
+fn bad_feasibility_settings_exit_2() {
+    fail(&["feasibility", "--step", "0.1"], &["--step", "0.1"]);
+    fail(&["feasibility", "--min-share", "2"], &["--min-share"]);
+    fail(
+        &["feasibility", "--robot", "/no/such.urdf"],
+        &["/no/such.urdf"],
+    );
+}
+
+/// A robot that cannot reach the seed's Table 1 grid with one d_e (the Nao with 0.3 m shins):
+/// the error names the flags and gives their values from the robot's own map.
+#[test]
+fn an_unreachable_default_grid_says_which_flags_to_give() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("feasibility-long-shin");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(NAO_URDF).unwrap();
+    let long = text.replace(
+        r#"<origin rpy="0 0 0" xyz="0 0 -0.1029"/>"#,
+        r#"<origin rpy="0 0 0" xyz="0 0 -0.3029"/>"#,
+    );
+    assert_ne!(long, text);
+    let path = dir.join("long-shin.urdf");
+    std::fs::write(&path, long).unwrap();
+    let message = fail(
+        &[
+            "pose",
+            "--robot",
+            s(&path),
+            "--profile",
+            "nao",
+            "--theta3",
+            "10",
+            "--theta4",
+            "-20",
+            "--alpha",
+            "-60",
+        ],
+        &["--elbow-distance", "suggests: --theta3", "--alpha"],
+    );
+    assert!(!message.contains("NaN"), "{message}");
+}
