@@ -4,9 +4,8 @@ use std::fmt::Write;
 
 use anyhow::Result;
 use crawlgait_core::kinematics::center_of_mass::center_of_mass;
-use crawlgait_core::kinematics::forward::{forward_kinematics, frame_placement};
+use crawlgait_core::kinematics::forward::frame_placement;
 use crawlgait_core::model::{JointKind, RobotModel, Workspace};
-use nalgebra::IsometryMatrix3;
 use serde_json::json;
 
 use crate::args::RobotArgs;
@@ -32,13 +31,7 @@ fn kind_name(kind: JointKind) -> &'static str {
 
 /// Forward kinematics of the zero pose with the root at the origin.
 fn zero_pose(model: &RobotModel) -> (Workspace, nalgebra::Point3<f64>) {
-    let mut ws = Workspace::new(model);
-    forward_kinematics(
-        model,
-        &mut ws,
-        &IsometryMatrix3::identity(),
-        &model.neutral_configuration(),
-    );
+    let mut ws = crawlgait_core::kinematics::forward::zero_pose(model);
     let com = center_of_mass(model, &mut ws);
     (ws, com)
 }

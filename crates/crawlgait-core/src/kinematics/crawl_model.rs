@@ -20,7 +20,7 @@ use nalgebra::{IsometryMatrix3, Point3, Vector3};
 use super::closed_chain::{
     ClosedChain, common_elbow_distance_interval, common_elbow_distance_interval_from,
 };
-use super::forward::{forward_kinematics, frame_placement};
+use super::forward::{frame_placement, zero_pose};
 use super::profile::RobotProfile;
 use crate::model::{RobotModel, Workspace};
 use crate::units::deg_to_rad;
@@ -507,13 +507,7 @@ fn derive_geometry(
     joints: &CrawlJoints,
     frames: &CrawlFrames,
 ) -> Result<PlanarGeometry> {
-    let mut ws = Workspace::new(robot);
-    forward_kinematics(
-        robot,
-        &mut ws,
-        &IsometryMatrix3::identity(),
-        &robot.neutral_configuration(),
-    );
+    let ws = zero_pose(robot);
     let bad = |field: &str, value: String, reason: String| Error::InvalidModel {
         source_name: format!("profile {} on {}", profile.name, robot.source()),
         element: "profile",
@@ -626,13 +620,7 @@ fn derive_arm_layout(
     frames: &CrawlFrames,
 ) -> Result<ArmLayout> {
     use super::profile::ArmMethod;
-    let mut ws = Workspace::new(robot);
-    forward_kinematics(
-        robot,
-        &mut ws,
-        &IsometryMatrix3::identity(),
-        &robot.neutral_configuration(),
-    );
+    let ws = zero_pose(robot);
     let joint_frame =
         |j: usize| ws.body_placements[robot.joints()[j].parent_body] * robot.joints()[j].origin;
     let axis = |j: usize| robot.joints()[j].axis.into_inner();
@@ -667,7 +655,6 @@ fn derive_arm_layout(
             .vector;
         layout.elbow_in_roll_frame[side] =
             roll_frame.rotation.inverse() * (elbow - roll_frame.translation.vector);
-        let is_along = |v: Vector3<f64>, k: usize| (v[k].abs() - 1.0).abs() < 1e-9;
         layout.roll_axis_sign[side] = axis(roll).z.signum();
         layout.yaw_axis_sign[side] = axis(yaw).x.signum();
         layout.elbow_roll_axis_sign[side] = axis(elbow_roll).z.signum();
@@ -679,34 +666,13 @@ fn derive_arm_layout(
             None => have_wrists = false,
         }
         if closed_form {
-            if !is_along(axis(roll), 2) {
-                return Err(refuse(roll, "does not turn about its frame's z axis"));
-            }
-            if !is_along(axis(yaw), 0) {
-                return Err(refuse(yaw, "does not turn about its frame's x axis"));
-            }
-            if !is_along(axis(elbow_roll), 2) {
-                return Err(refuse(elbow_roll, "does not turn about its frame's z axis"));
-            }
-            let relative = joint_frame(yaw).inverse() * joint_frame(elbow_roll);
-            if relative.rotation.angle() > 1e-9
-                || relative.translation.vector.norm() > 1e-9
-                || layout.elbow_in_roll_frame[side].z.abs() > 1e-9
+            let wrist = frames.forearms[side]
+                .get(1)
+                .map(|&w| frame_placement(robot, &ws, w).translation.vector);
+            if let Some((j, what)) =
+                closed_form_arm_problem(robot, &ws, joints.arm[side], elbow, wrist)
             {
-                return Err(refuse(
-                    elbow_roll,
-                    "is not at the elbow yaw joint with the same axes",
-                ));
-            }
-            if let Some(&wrist) = frames.forearms[side].get(1) {
-                let along = joint_frame(elbow_roll).rotation.inverse()
-                    * (frame_placement(robot, &ws, wrist).translation.vector - elbow);
-                if along.y.abs() > 1e-9 || along.z.abs() > 1e-9 || along.x <= 0.0 {
-                    return Err(refuse(
-                        elbow_roll,
-                        "has a forearm that does not run along its x axis",
-                    ));
-                }
+                return Err(refuse(j, what));
             }
         }
     }
@@ -714,4 +680,53 @@ fn derive_arm_layout(
         layout.wrists = Some(wrists);
     }
     Ok(layout)
+}
+
+/// Why the closed-form (Nao) arm mapping cannot pose an arm with shoulder roll, elbow yaw and
+/// elbow roll joints `[roll, yaw, elbow_roll]`, its elbow point and (when known) a point further
+/// along the forearm axis (world, in the zero pose `ws`): the joint and what is wrong with it, or
+/// `None` when the arm is built like the Nao's.
+pub(crate) fn closed_form_arm_problem(
+    robot: &RobotModel,
+    ws: &Workspace,
+    [roll, yaw, elbow_roll]: [usize; 3],
+    elbow: Vector3<f64>,
+    wrist: Option<Vector3<f64>>,
+) -> Option<(usize, &'static str)> {
+    let joint_frame =
+        |j: usize| ws.body_placements[robot.joints()[j].parent_body] * robot.joints()[j].origin;
+    let axis = |j: usize| robot.joints()[j].axis.into_inner();
+    let is_along = |v: Vector3<f64>, k: usize| (v[k].abs() - 1.0).abs() < 1e-9;
+    if !is_along(axis(roll), 2) {
+        return Some((roll, "does not turn about its frame's z axis"));
+    }
+    if !is_along(axis(yaw), 0) {
+        return Some((yaw, "does not turn about its frame's x axis"));
+    }
+    if !is_along(axis(elbow_roll), 2) {
+        return Some((elbow_roll, "does not turn about its frame's z axis"));
+    }
+    let roll_frame = joint_frame(roll);
+    let elbow_in_roll_frame =
+        roll_frame.rotation.inverse() * (elbow - roll_frame.translation.vector);
+    let relative = joint_frame(yaw).inverse() * joint_frame(elbow_roll);
+    if relative.rotation.angle() > 1e-9
+        || relative.translation.vector.norm() > 1e-9
+        || elbow_in_roll_frame.z.abs() > 1e-9
+    {
+        return Some((
+            elbow_roll,
+            "is not at the elbow yaw joint with the same axes",
+        ));
+    }
+    if let Some(wrist) = wrist {
+        let along = joint_frame(elbow_roll).rotation.inverse() * (wrist - elbow);
+        if along.y.abs() > 1e-9 || along.z.abs() > 1e-9 || along.x <= 0.0 {
+            return Some((
+                elbow_roll,
+                "has a forearm that does not run along its x axis",
+            ));
+        }
+    }
+    None
 }

@@ -103,6 +103,19 @@ fn place_joint(model: &RobotModel, workspace: &mut Workspace, j: usize, q: &[f64
     };
 }
 
+/// A workspace holding the zero pose of `model` (every joint at zero, mimic joints at their
+/// offsets) with the root body at the world origin: where robot profiles are derived and drafted.
+pub fn zero_pose(model: &RobotModel) -> Workspace {
+    let mut workspace = Workspace::new(model);
+    forward_kinematics(
+        model,
+        &mut workspace,
+        &IsometryMatrix3::identity(),
+        &model.neutral_configuration(),
+    );
+    workspace
+}
+
 /// [`forward_kinematics`] for the bodies below `joints` only (joint indices in increasing order,
 /// each one's parent body the root or the child of an earlier one): the same arithmetic, so the
 /// placements of those bodies are the same bits as after the full pass. Every other body, joint
