@@ -148,6 +148,17 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A robot profile could not be drafted from a robot model: what the draft needs and did not
+    /// find in the kinematic tree or its collision shapes.
+    #[error("{source_name}: cannot draft a profile for robot '{robot}': {missing}")]
+    ProfileDraft {
+        /// The robot's file (or `<embedded nao>`).
+        source_name: String,
+        /// The robot's name.
+        robot: String,
+        /// What is missing, naming the links and joints that were looked at.
+        missing: String,
+    },
     /// A kinematic solution exists but puts a joint at or below the floor (the crawling surface).
     #[error(
         "{what}: joint '{joint}' at height {height:.6} m is not above the floor at {floor:.6} m"

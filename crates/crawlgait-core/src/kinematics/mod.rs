@@ -12,3 +12,4 @@ pub mod inverse_dynamics;
 pub mod jacobian;
 pub mod open_chain;
 pub mod profile;
+pub mod profile_draft;

@@ -236,7 +236,7 @@ pub struct RobotProfile {
     pub frames: BTreeMap<String, ProfileFrame>,
     /// Collision shapes for links that have none in the robot's model (a URDF whose meshes are
     /// not shipped); a link that has shapes of its own keeps them.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub shapes: Vec<ProfileShape>,
 }
 

@@ -1,0 +1,1173 @@
+//! A robot profile drafted from the robot model alone, for the user to review.
+//!
+//! Everything is read from the zero pose (every joint at 0, the root at the identity) in the
+//! world axes of REP 103 (x forward, y left, z up):
+//!
+//! - **Legs.** The feet are the lowest leaf bodies of the tree on either side of y = 0; a leg is
+//!   the path from the root to its foot. Its pitch joints are the joints whose axis lies within
+//!   [`PITCH_TOLERANCE_DEG`] of ±y: the hip is the first from the root, the knee the next, the
+//!   ankle the last. When the feet's collision shapes lie behind the ankles, the root frame is
+//!   turned half a turn about z (x backward): the draft then reads -x as forward and -y as left,
+//!   and says so.
+//! - **Arms.** The two longest chains to leaves beside the trunk (|y| > 1 cm) off the legs; an
+//!   arm's own joints are those the other arm's chain does not share, the trunk is the body both
+//!   branch from. The shoulder pitch is the first of the arm's first three joints whose axis lies
+//!   within [`SHOULDER_PITCH_TOLERANCE_DEG`] of ±y (the first joint, with a finding, when none
+//!   does); the next three play shoulder roll, elbow yaw and elbow roll: the elbow roll is the
+//!   last of them that stands away from the shoulder and turns across the forearm, the elbow yaw
+//!   the one of the two others most along the upper arm. The forearm runs from the elbow roll's
+//!   origin to the next joint more than [`FOREARM_MIN_LENGTH_M`] away (the wrist), or to the far
+//!   end of the forearm's collision shapes; the wrist yaw is a joint between the two, or at the
+//!   wrist, that turns about the forearm. The closed-form (Nao) arm method is chosen exactly when
+//!   the crawl model's closed form accepts both arms.
+//! - **Contacts**, as named points on links (`[frames]`), so that no URDF needs editing: the
+//!   toes on the front bottom edge of each foot's collision shapes, the elbow and wrist on the
+//!   forearm's axis with the forearm's radius around it, the knees on the front of the shins at
+//!   the knee joints, the chest at the front centre of the trunk's shape and the trunk's edge at
+//!   its two lower front corners, and the centres of sphere shapes on the hips (between the trunk
+//!   and the hip pitch joints) as trunk spheres.
+//!
+//! Every guess is stated in [`ProfileDraft::findings`]; everything the draft needs and cannot
+//! find is an [`Error::ProfileDraft`] naming what was looked at.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write;
+
+use nalgebra::{IsometryMatrix3, Point3, Vector3};
+
+use super::crawl_model::closed_form_arm_problem;
+use super::forward::zero_pose;
+use super::profile::{
+    ArmJoints, ArmMethod, ArmProfile, ContactProfile, PlanarJoint, PlanarJoints, ProfileFrame,
+    RobotProfile, Sides,
+};
+use crate::model::{JointKind, RobotModel, Shape, Workspace};
+use crate::{Error, Result};
+
+/// How far (degrees) a leg joint's axis may lie from ±y to count as a pitch joint.
+pub const PITCH_TOLERANCE_DEG: f64 = 20.0;
+
+/// How far (degrees) a shoulder joint's axis may lie from ±y to be drafted as the shoulder pitch
+/// (Romeo's lies 26.5 deg off; the crawl model then refuses it, and the findings say so).
+pub const SHOULDER_PITCH_TOLERANCE_DEG: f64 = 45.0;
+
+/// The forearm spacing d_f as a multiple of the shoulder-to-shoulder distance d_s: the Nao
+/// profile's 0.26 m over the Nao's 0.196 m (about 1.33).
+pub const FOREARM_SPACING_RATIO: f64 = 0.26 / 0.196;
+
+/// The toe points' distance from the middle of the foot's front edge, as a fraction of the
+/// foot's half width: the Nao's toe frames (its front bumpers) sit there, and a foot's front is
+/// usually rounded, so the corners of its bounding box are off the sole.
+pub const TOE_WIDTH_FRACTION: f64 = 0.375;
+
+/// The shortest forearm (m): joints closer than this to the elbow are at the elbow.
+pub const FOREARM_MIN_LENGTH_M: f64 = 0.03;
+
+/// Joint origins closer than this (m) are at the same place (the same "station" of a chain).
+const SAME_PLACE_M: f64 = 0.01;
+
+/// Shapes smaller than this fraction of a body's largest shape (sensor pads) are left out of its
+/// outline.
+const MIN_SHAPE_VOLUME_FRACTION: f64 = 0.05;
+
+/// Drafted positions are rounded to 1 / this (m), 0.1 um: readable numbers, far below any
+/// tolerance that matters.
+const ROUNDING_STEPS_PER_M: f64 = 1e7;
+
+/// A drafted profile and what the user must review.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileDraft {
+    /// The profile, loadable as it is.
+    pub profile: RobotProfile,
+    /// What was found and every guess, one sentence each.
+    pub findings: Vec<String>,
+}
+
+impl ProfileDraft {
+    /// The profile as TOML, headed by comments: that it is a draft to review, from `source`, and
+    /// each finding.
+    pub fn to_toml(&self, source: &str) -> Result<String> {
+        let body = toml::to_string(&self.profile).map_err(|e| Error::Solver {
+            what: format!("writing the drafted profile {} as TOML", self.profile.name),
+            message: e.to_string(),
+        })?;
+        let mut text = String::new();
+        let _ = writeln!(
+            text,
+            "# A DRAFT robot profile for {}, written by `crawlgait profile` from the robot's \
+             kinematic tree and collision shapes alone.",
+            source.replace('\n', " ")
+        );
+        let _ = writeln!(
+            text,
+            "# Review every joint and point before you rely on it (see the README's \"Bring \
+             your own robot\"). Findings:"
+        );
+        for finding in &self.findings {
+            for (i, line) in finding.lines().enumerate() {
+                let _ = writeln!(text, "#{} {line}", if i == 0 { " -" } else { "  " });
+            }
+        }
+        text.push('\n');
+        text.push_str(&body);
+        Ok(text)
+    }
+}
+
+/// Drafts a profile for `robot` (see the module documentation for how each part is found).
+pub fn draft_profile(robot: &RobotModel) -> Result<ProfileDraft> {
+    Drafter::new(robot).run()
+}
+
+/// A collision shape placed in the world (zero pose).
+#[derive(Debug, Clone, Copy)]
+struct Placed {
+    shape: Shape,
+    placement: IsometryMatrix3<f64>,
+}
+
+impl Placed {
+    fn volume(&self) -> f64 {
+        match self.shape {
+            Shape::Box { half_extents: h } => 8.0 * h[0] * h[1] * h[2],
+            Shape::Sphere { radius } => 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+            Shape::Cylinder { radius, length } => std::f64::consts::PI * radius * radius * length,
+        }
+    }
+
+    /// The largest `p . u` over the shape's points `p` (world), `u` a unit vector.
+    fn support(&self, u: &Vector3<f64>) -> f64 {
+        let r = self.placement.rotation.matrix();
+        let centre = self.placement.translation.vector.dot(u);
+        match self.shape {
+            Shape::Box { half_extents } => {
+                centre
+                    + (0..3)
+                        .map(|k| half_extents[k] * r.column(k).dot(u).abs())
+                        .sum::<f64>()
+            }
+            Shape::Sphere { radius } => centre + radius,
+            Shape::Cylinder { radius, length } => {
+                let along = r.column(2).dot(u);
+                centre + 0.5 * length * along.abs() + radius * (1.0 - along * along).max(0.0).sqrt()
+            }
+        }
+    }
+
+    /// The shape's longest axis (world, unit): a cylinder's axis, a box's longest edge.
+    fn long_axis(&self) -> Option<Vector3<f64>> {
+        let r = self.placement.rotation.matrix();
+        match self.shape {
+            Shape::Box { half_extents: h } => {
+                let k = (0..3).fold(0, |best, k| if h[k] > h[best] { k } else { best });
+                Some(r.column(k).into_owned())
+            }
+            Shape::Cylinder { .. } => Some(r.column(2).into_owned()),
+            Shape::Sphere { .. } => None,
+        }
+    }
+}
+
+/// The largest support of a set of shapes along `u`.
+fn support(shapes: &[Placed], u: &Vector3<f64>) -> f64 {
+    shapes
+        .iter()
+        .map(|s| s.support(u))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// An axis-aligned box (in the draft frame).
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    min: Vector3<f64>,
+    max: Vector3<f64>,
+}
+
+impl Bounds {
+    fn centre(&self) -> Vector3<f64> {
+        0.5 * (self.min + self.max)
+    }
+}
+
+/// Angle (degrees) between the line of `axis` and the y axis.
+fn degrees_off_y(axis: &Vector3<f64>) -> f64 {
+    (axis.y.abs() / axis.norm()).min(1.0).acos().to_degrees()
+}
+
+/// Angle (degrees) between the lines of `a` and `b`.
+fn degrees_between_lines(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    (a.dot(b).abs() / (a.norm() * b.norm()))
+        .min(1.0)
+        .acos()
+        .to_degrees()
+}
+
+fn round(x: f64) -> f64 {
+    (x * ROUNDING_STEPS_PER_M).round() / ROUNDING_STEPS_PER_M
+}
+
+fn fmt_vector(v: &Vector3<f64>) -> String {
+    format!("({:.3}, {:.3}, {:.3})", v.x, v.y, v.z)
+}
+
+/// One leg as found.
+struct Leg {
+    foot: usize,
+    /// Hip, knee, ankle.
+    pitch: [usize; 3],
+}
+
+/// One arm as found.
+struct Arm {
+    shoulder_pitch: usize,
+    shoulder_roll: usize,
+    elbow_yaw: usize,
+    elbow_roll: usize,
+    wrist_yaw: Option<usize>,
+    /// The elbow and wrist points on the forearm axis (draft frame).
+    elbow: Vector3<f64>,
+    wrist: Vector3<f64>,
+    /// The forearm's radius about that axis (m).
+    radius: f64,
+    /// The body the forearm points are given on.
+    forearm_body: usize,
+}
+
+/// The drafting state: the robot in its zero pose, the heading, the frames and findings so far.
+struct Drafter<'a> {
+    robot: &'a RobotModel,
+    ws: Workspace,
+    /// +1 when x is forward, -1 when the root frame is turned half a turn (x backward).
+    heading: f64,
+    findings: Vec<String>,
+    frames: BTreeMap<String, ProfileFrame>,
+}
+
+impl<'a> Drafter<'a> {
+    fn new(robot: &'a RobotModel) -> Self {
+        Self {
+            robot,
+            ws: zero_pose(robot),
+            heading: 1.0,
+            findings: Vec::new(),
+            frames: BTreeMap::new(),
+        }
+    }
+
+    fn missing(&self, what: String) -> Error {
+        Error::ProfileDraft {
+            source_name: self.robot.source().to_string(),
+            robot: self.robot.name().to_string(),
+            missing: what,
+        }
+    }
+
+    /// World to draft frame (and back: the map is its own inverse).
+    fn draft(&self, v: Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(self.heading * v.x, self.heading * v.y, v.z)
+    }
+
+    fn joint_name(&self, j: usize) -> &'a str {
+        &self.robot.joints()[j].name
+    }
+
+    fn body_name(&self, b: usize) -> &'a str {
+        &self.robot.bodies()[b].name
+    }
+
+    fn joint_names(&self, joints: &[usize]) -> String {
+        joints
+            .iter()
+            .map(|&j| self.joint_name(j))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// A joint's origin (draft frame).
+    fn origin(&self, j: usize) -> Vector3<f64> {
+        self.draft(self.ws.joint_origins[j].coords)
+    }
+
+    /// A joint's axis (draft frame).
+    fn axis(&self, j: usize) -> Vector3<f64> {
+        self.draft(self.ws.joint_axes[j])
+    }
+
+    fn body_origin(&self, b: usize) -> Vector3<f64> {
+        self.draft(self.ws.body_placements[b].translation.vector)
+    }
+
+    fn turns(&self, j: usize) -> bool {
+        self.robot.joints()[j].kind != JointKind::Prismatic
+    }
+
+    fn is_leaf(&self, b: usize) -> bool {
+        b != 0 && !self.robot.joints().iter().any(|j| j.parent_body == b)
+    }
+
+    /// The collision shapes of `bodies`, placed in the world; with `main_only`, without those
+    /// much smaller than the largest.
+    fn shapes(&self, bodies: &[usize], main_only: bool) -> Vec<Placed> {
+        let all: Vec<Placed> = self
+            .robot
+            .collisions()
+            .iter()
+            .filter(|c| bodies.contains(&c.body))
+            .map(|c| Placed {
+                shape: c.shape,
+                placement: self.ws.body_placements[c.body] * c.placement,
+            })
+            .collect();
+        if !main_only {
+            return all;
+        }
+        let largest = all.iter().map(Placed::volume).fold(0.0, f64::max);
+        all.into_iter()
+            .filter(|s| s.volume() >= MIN_SHAPE_VOLUME_FRACTION * largest)
+            .collect()
+    }
+
+    /// The bounds (draft frame) of shapes.
+    fn bounds(&self, shapes: &[Placed]) -> Bounds {
+        let mut min = Vector3::zeros();
+        let mut max = Vector3::zeros();
+        for k in 0..3 {
+            let mut e = Vector3::zeros();
+            e[k] = 1.0;
+            let u = self.draft(e);
+            max[k] = support(shapes, &u);
+            min[k] = -support(shapes, &-u);
+        }
+        Bounds { min, max }
+    }
+
+    /// The main shapes of `body`, or an error naming it as `role`.
+    fn main_shapes_of(&self, body: usize, role: &str) -> Result<Vec<Placed>> {
+        let shapes = self.shapes(&[body], true);
+        if shapes.is_empty() {
+            return Err(self.missing(format!(
+                "the {role} (link {}) has no collision shape to place its contact points on \
+                 (its meshes were not found? load the robot with --shapes-from-inertia, or add \
+                 primitive <collision> shapes)",
+                self.body_name(body)
+            )));
+        }
+        Ok(shapes)
+    }
+
+    /// The lowest world z of a body: of its shapes, else of its origin.
+    fn lowest_z(&self, b: usize) -> f64 {
+        let shapes = self.shapes(&[b], false);
+        if shapes.is_empty() {
+            self.ws.body_placements[b].translation.vector.z
+        } else {
+            -support(&shapes, &-Vector3::z())
+        }
+    }
+
+    /// Adds a named point on body `body` at `point` (draft frame), under a name the robot does
+    /// not use; returns the name.
+    fn add_frame(&mut self, name: &str, body: usize, point: Vector3<f64>) -> String {
+        let local = self.ws.body_placements[body].inverse() * Point3::from(self.draft(point));
+        self.add_local_frame(name, body, local.coords.map(round))
+    }
+
+    fn add_local_frame(&mut self, name: &str, body: usize, local: Vector3<f64>) -> String {
+        let mut unique = name.to_string();
+        while self.robot.frame_id(&unique).is_ok() || self.frames.contains_key(&unique) {
+            unique.push_str("_draft");
+        }
+        self.frames.insert(
+            unique.clone(),
+            ProfileFrame {
+                link: self.body_name(body).to_string(),
+                xyz_m: [local.x, local.y, local.z],
+            },
+        );
+        unique
+    }
+
+    /// The world position of a drafted frame.
+    fn frame_world(&self, name: &str) -> Vector3<f64> {
+        let f = &self.frames[name];
+        let body = self
+            .robot
+            .bodies()
+            .iter()
+            .position(|b| b.name == f.link)
+            .unwrap_or(0);
+        (self.ws.body_placements[body] * Point3::new(f.xyz_m[0], f.xyz_m[1], f.xyz_m[2])).coords
+    }
+
+    fn run(mut self) -> Result<ProfileDraft> {
+        let legs = self.legs()?;
+        let leg_joints: BTreeSet<usize> = legs
+            .iter()
+            .flat_map(|l| self.robot.supporting_joints(l.foot).iter().copied())
+            .collect();
+        let (arms, trunk) = self.arms(&legs, &leg_joints)?;
+        let mut profile = self.profile(&legs, &arms, trunk)?;
+        profile.frames = std::mem::take(&mut self.frames);
+        Ok(ProfileDraft {
+            profile,
+            findings: self.findings,
+        })
+    }
+
+    /// The two feet and their legs' pitch joints, left first; sets the heading.
+    fn legs(&mut self) -> Result<[Leg; 2]> {
+        let robot = self.robot;
+        let mut leaves: Vec<(usize, f64)> = (0..robot.bodies().len())
+            .filter(|&b| self.is_leaf(b))
+            .map(|b| (b, self.lowest_z(b)))
+            .collect();
+        leaves.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let lowest_on = |sign: f64| {
+            leaves
+                .iter()
+                .find(|(b, _)| sign * self.ws.body_placements[*b].translation.vector.y > 0.01)
+                .map(|&(b, _)| b)
+        };
+        let (Some(a), Some(b)) = (lowest_on(1.0), lowest_on(-1.0)) else {
+            let listed: Vec<String> = leaves
+                .iter()
+                .take(4)
+                .map(|&(b, z)| {
+                    let p = self.ws.body_placements[b].translation.vector;
+                    format!(
+                        "{} (lowest z {z:.3} m, origin y {:.3} m)",
+                        self.body_name(b),
+                        p.y
+                    )
+                })
+                .collect();
+            return Err(self.missing(format!(
+                "no two feet: the feet are the lowest leaves of the tree on either side of y = 0 \
+                 (more than 1 cm off it), and the lowest leaves of the tree are {}",
+                if listed.is_empty() {
+                    "none (the robot has no moving joints)".to_string()
+                } else {
+                    listed.join(", ")
+                }
+            )));
+        };
+        let mut legs = [self.leg(a, "leg on +y")?, self.leg(b, "leg on -y")?];
+        // Which way is forward: a knee bends the shin backward within its limits; when its
+        // range does not tell (symmetric or unlimited), the foot reaches further forward than
+        // back from the ankle.
+        let behind: Vec<bool> = legs.iter().map(|leg| self.points_backward(leg)).collect();
+        if behind.iter().all(|&b| b) {
+            self.heading = -1.0;
+            legs.swap(0, 1);
+            self.findings.push(format!(
+                "the knees bend and the toes point along -x: the root frame ({}) is turned half a turn about \
+                 z from REP 103's x forward, y left; drafted with -x forward and -y left (left \
+                 foot {}), but the crawl model reads x as forward: turn the root frame in the \
+                 URDF before using this profile",
+                self.body_name(0),
+                self.body_name(legs[0].foot)
+            ));
+        }
+        for (side, leg) in ["left", "right"].iter().zip(&legs) {
+            let path = robot.supporting_joints(leg.foot);
+            self.findings.push(format!(
+                "{side} leg: {} -> {} ({}), pitch joints: hip {}, knee {}, ankle {}",
+                self.body_name(0),
+                self.body_name(leg.foot),
+                self.joint_names(path),
+                self.joint_name(leg.pitch[0]),
+                self.joint_name(leg.pitch[1]),
+                self.joint_name(leg.pitch[2])
+            ));
+        }
+        for (role, i) in [("hip", 0), ("knee", 1), ("ankle", 2)] {
+            let [l, r] = [legs[0].pitch[i], legs[1].pitch[i]];
+            self.check_planar_axis(&format!("{role} pitch"), l);
+            self.check_mirrored(role, l, r);
+        }
+        Ok(legs)
+    }
+
+    /// Whether the leg's forward direction is -x: its knee, flexed within its limits, swings
+    /// the shin towards +x; or, for a knee whose range does not tell, its foot's shapes lie
+    /// mostly behind the ankle.
+    fn points_backward(&self, leg: &Leg) -> bool {
+        let knee = &self.robot.joints()[leg.pitch[1]];
+        let middle = 0.5 * (knee.limits.lower + knee.limits.upper);
+        if middle.is_finite() && middle.abs() > 0.1 {
+            // Turning by q > 0 about +y swings a point below the joint towards -x.
+            return self.ws.joint_axes[leg.pitch[1]].y * middle < 0.0;
+        }
+        let shapes = self.shapes(&[leg.foot], true);
+        if shapes.is_empty() {
+            return false;
+        }
+        let ankle_x = self.ws.joint_origins[leg.pitch[2]].x;
+        let (front, back) = (
+            support(&shapes, &Vector3::x()) - ankle_x,
+            support(&shapes, &-Vector3::x()) + ankle_x,
+        );
+        back > front + 0.2 * (front + back)
+    }
+
+    /// The leg to `foot`: its pitch joints.
+    fn leg(&mut self, foot: usize, side: &str) -> Result<Leg> {
+        let path = self.robot.supporting_joints(foot);
+        let pitch: Vec<usize> = path
+            .iter()
+            .copied()
+            .filter(|&j| {
+                self.turns(j) && degrees_off_y(&self.ws.joint_axes[j]) <= PITCH_TOLERANCE_DEG
+            })
+            .collect();
+        if pitch.len() < 3 {
+            let described: Vec<String> = path
+                .iter()
+                .map(|&j| {
+                    format!(
+                        "{} about {}",
+                        self.joint_name(j),
+                        fmt_vector(&self.ws.joint_axes[j])
+                    )
+                })
+                .collect();
+            return Err(self.missing(format!(
+                "the {side} ({} -> {}) has {} pitch joints (axis within {PITCH_TOLERANCE_DEG} \
+                 deg of y) where a leg needs three, hip, knee and ankle; its joints: {}",
+                self.body_name(0),
+                self.body_name(foot),
+                pitch.len(),
+                if described.is_empty() {
+                    "none".to_string()
+                } else {
+                    described.join(", ")
+                }
+            )));
+        }
+        if pitch.len() > 3 {
+            let extra: Vec<usize> = pitch[2..pitch.len() - 1].to_vec();
+            self.findings.push(format!(
+                "the {side} has {} pitch joints: {} also turn about y and are held at 0 \
+                 (the planar model has one hip, knee and ankle)",
+                pitch.len(),
+                self.joint_names(&extra)
+            ));
+        }
+        Ok(Leg {
+            foot,
+            pitch: [pitch[0], pitch[1], pitch[pitch.len() - 1]],
+        })
+    }
+
+    /// A finding when a planar joint's axis is not along y as the crawl model requires.
+    fn check_planar_axis(&mut self, role: &str, j: usize) {
+        let axis = self.ws.joint_axes[j];
+        if (axis.y.abs() - 1.0).abs() > 1e-6 {
+            self.findings.push(format!(
+                "{role} joint {}: its axis {} is {:.1} deg out of the sagittal plane's normal \
+                 (y): the crawl model requires it along y (issue #14 item 4), and will refuse \
+                 this profile",
+                self.joint_name(j),
+                fmt_vector(&axis),
+                degrees_off_y(&axis)
+            ));
+        }
+    }
+
+    /// A finding when a left and right planar joint do not mirror each other.
+    fn check_mirrored(&mut self, role: &str, l: usize, r: usize) {
+        let (a, b) = (self.ws.joint_origins[l], self.ws.joint_origins[r]);
+        let gap = Vector3::new(a.x - b.x, a.y + b.y, a.z - b.z).norm();
+        if gap > 1e-9 {
+            self.findings.push(format!(
+                "the {role} joints {} and {} do not mirror each other in the zero pose ({:.2} um \
+                 off): the crawl model requires them to",
+                self.joint_name(l),
+                self.joint_name(r),
+                gap * 1e6
+            ));
+        }
+    }
+
+    /// The two arms (left first) and the trunk body they branch from.
+    fn arms(&mut self, legs: &[Leg; 2], leg_joints: &BTreeSet<usize>) -> Result<([Arm; 2], usize)> {
+        let robot = self.robot;
+        let hip_z = legs
+            .iter()
+            .map(|l| self.ws.joint_origins[l.pitch[0]].z)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let hand_on = |sign: f64| -> Option<usize> {
+            (0..robot.bodies().len())
+                .filter(|&b| {
+                    self.is_leaf(b)
+                        && legs.iter().all(|l| l.foot != b)
+                        && sign * self.body_origin(b).y > 0.01
+                        && robot
+                            .supporting_joints(b)
+                            .iter()
+                            .all(|j| !leg_joints.contains(j))
+                })
+                .max_by_key(|&b| (robot.supporting_joints(b).len(), std::cmp::Reverse(b)))
+        };
+        let mut hands = [0; 2];
+        for (side, sign) in [(0, 1.0), (1, -1.0)] {
+            hands[side] = hand_on(sign).ok_or_else(|| {
+                self.missing(format!(
+                    "no {} arm: no leaf of the tree off the legs lies on that side (more than \
+                     1 cm from y = 0)",
+                    ["left", "right"][side]
+                ))
+            })?;
+        }
+        let paths = hands.map(|h| robot.supporting_joints(h));
+        let shared = paths[0]
+            .iter()
+            .zip(paths[1])
+            .take_while(|(a, b)| a == b)
+            .count();
+        let own = [&paths[0][shared..], &paths[1][shared..]];
+        let trunk = own[0]
+            .first()
+            .map(|&j| robot.joints()[j].parent_body)
+            .unwrap_or(0);
+        let mut arms = Vec::with_capacity(2);
+        for side in 0..2 {
+            let name = ["left", "right"][side];
+            let joints = own[side];
+            let hand = self.body_name(hands[side]);
+            if joints.len() < 4 {
+                return Err(self.missing(format!(
+                    "the {name} arm ({} -> {hand}) has {} joints of its own ({}): an arm needs \
+                     four, shoulder pitch, shoulder roll, elbow yaw and elbow roll",
+                    self.body_name(trunk),
+                    joints.len(),
+                    self.joint_names(joints)
+                )));
+            }
+            if self.ws.joint_origins[joints[0]].z <= hip_z {
+                return Err(self.missing(format!(
+                    "no {name} arm: the chain {} -> {hand} branches off below the hips",
+                    self.body_name(trunk)
+                )));
+            }
+            arms.push(self.arm(name, joints, hand)?);
+        }
+        let [left, right]: [Arm; 2] = arms
+            .try_into()
+            .map_err(|_| self.missing("two arms".into()))?;
+        self.check_planar_axis("shoulder pitch", left.shoulder_pitch);
+        self.check_mirrored("shoulder pitch", left.shoulder_pitch, right.shoulder_pitch);
+        Ok(([left, right], trunk))
+    }
+
+    /// One arm from its own joints (from the trunk to the hand leaf `hand`).
+    fn arm(&mut self, side: &str, joints: &[usize], hand: &str) -> Result<Arm> {
+        let shoulder_index = joints.iter().take(3).position(|&j| {
+            self.turns(j) && degrees_off_y(&self.axis(j)) <= SHOULDER_PITCH_TOLERANCE_DEG
+        });
+        let shoulder_index = match shoulder_index {
+            Some(i) => i,
+            None => {
+                let described: Vec<String> = joints
+                    .iter()
+                    .take(3)
+                    .map(|&j| format!("{} about {}", self.joint_name(j), fmt_vector(&self.axis(j))))
+                    .collect();
+                self.findings.push(format!(
+                    "{side} arm: no joint of the shoulder turns about y ({}): drafted {} as the \
+                     shoulder pitch for you to replace; the crawl model needs a shoulder pitch \
+                     joint about y and will refuse this one",
+                    described.join(", "),
+                    self.joint_name(joints[0])
+                ));
+                0
+            }
+        };
+        let shoulder_pitch = joints[shoulder_index];
+        let rest = &joints[shoulder_index + 1..];
+        if rest.len() < 3 {
+            return Err(self.missing(format!(
+                "the {side} arm (-> {hand}) has {} joints after its shoulder pitch {} ({}): it \
+                 needs three, shoulder roll, elbow yaw and elbow roll",
+                rest.len(),
+                self.joint_name(shoulder_pitch),
+                self.joint_names(rest)
+            )));
+        }
+        let shoulder = self.origin(shoulder_pitch);
+        // The elbow roll: the last of the next three away from the shoulder that turns across
+        // its forearm.
+        let mut elbow_choice = None;
+        for i in (0..3).rev() {
+            let j = rest[i];
+            if (self.origin(j) - shoulder).norm() <= SAME_PLACE_M || !self.turns(j) {
+                continue;
+            }
+            let forearm = self.forearm(side, &rest[i..])?;
+            if degrees_between_lines(&self.axis(j), &forearm.direction)
+                >= 90.0 - PITCH_TOLERANCE_DEG
+            {
+                elbow_choice = Some((i, forearm));
+                break;
+            }
+        }
+        let (elbow_index, forearm) = match elbow_choice {
+            Some(choice) => choice,
+            None => {
+                self.findings.push(format!(
+                    "{side} arm: none of {} bends the forearm against the upper arm: drafted {} \
+                     as the elbow roll",
+                    self.joint_names(&rest[..3]),
+                    self.joint_name(rest[2])
+                ));
+                (2, self.forearm(side, &rest[2..])?)
+            }
+        };
+        let elbow_roll = rest[elbow_index];
+        let others: Vec<usize> = (0..3)
+            .filter(|&i| i != elbow_index)
+            .map(|i| rest[i])
+            .collect();
+        let upper_arm = forearm.elbow - shoulder;
+        let along = |j: usize| degrees_between_lines(&self.axis(j), &upper_arm);
+        let (elbow_yaw, shoulder_roll) = if along(others[1]) < along(others[0]) {
+            (others[1], others[0])
+        } else {
+            (others[0], others[1])
+        };
+        if along(elbow_yaw) > PITCH_TOLERANCE_DEG {
+            self.findings.push(format!(
+                "{side} arm: {} plays the elbow yaw but its axis is {:.1} deg off the upper arm",
+                self.joint_name(elbow_yaw),
+                along(elbow_yaw)
+            ));
+        }
+        let wrist_yaw = forearm.joints.iter().copied().find(|&j| {
+            self.turns(j)
+                && degrees_between_lines(&self.axis(j), &forearm.direction) <= PITCH_TOLERANCE_DEG
+        });
+        let radius = self.forearm_radius(side, elbow_roll, &forearm)?;
+        self.findings.push(format!(
+            "{side} arm: {} -> {hand}: shoulder pitch {}, shoulder roll {}, elbow yaw {}, elbow \
+             roll (bends the elbow) {}, wrist yaw {}; forearm {:.4} m from the elbow {} the \
+             wrist, radius {:.4} m",
+            self.body_name(self.robot.joints()[joints[0]].parent_body),
+            self.joint_name(shoulder_pitch),
+            self.joint_name(shoulder_roll),
+            self.joint_name(elbow_yaw),
+            self.joint_name(elbow_roll),
+            wrist_yaw.map_or("none (no joint turns about the forearm)", |j| self
+                .joint_name(j)),
+            (forearm.wrist - forearm.elbow).norm(),
+            if forearm.to_joint {
+                "to the joint at"
+            } else {
+                "to the far end of its collision shapes at"
+            },
+            radius
+        ));
+        Ok(Arm {
+            shoulder_pitch,
+            shoulder_roll,
+            elbow_yaw,
+            elbow_roll,
+            wrist_yaw,
+            elbow: forearm.elbow,
+            wrist: forearm.wrist,
+            radius,
+            forearm_body: self.robot.joints()[elbow_roll].child_body,
+        })
+    }
+
+    /// The forearm beyond the elbow joint `chain[0]` (`chain`: it and the arm's later joints).
+    fn forearm(&self, side: &str, chain: &[usize]) -> Result<Forearm> {
+        let elbow = self.origin(chain[0]);
+        let far = chain[1..]
+            .iter()
+            .position(|&j| (self.origin(j) - elbow).norm() > FOREARM_MIN_LENGTH_M)
+            .map(|i| i + 1);
+        if let Some(far) = far {
+            let wrist = self.origin(chain[far]);
+            let at_wrist = chain[far..]
+                .iter()
+                .take_while(|&&j| (self.origin(j) - wrist).norm() <= SAME_PLACE_M)
+                .count();
+            return Ok(Forearm {
+                elbow,
+                wrist,
+                direction: (wrist - elbow).normalize(),
+                joints: chain[1..far + at_wrist].to_vec(),
+                bodies: chain[..far]
+                    .iter()
+                    .map(|&j| self.robot.joints()[j].child_body)
+                    .collect(),
+                to_joint: true,
+            });
+        }
+        let bodies: Vec<usize> = chain
+            .iter()
+            .map(|&j| self.robot.joints()[j].child_body)
+            .collect();
+        let shapes = self.shapes(&bodies, true);
+        let Some(largest) = shapes
+            .iter()
+            .max_by(|a, b| a.volume().total_cmp(&b.volume()))
+        else {
+            return Err(self.missing(format!(
+                "the {side} forearm (link {}) has neither a joint beyond the elbow {} nor a \
+                 collision shape: nothing tells where it ends (load the robot with \
+                 --shapes-from-inertia, or add a <collision> shape)",
+                self.body_name(bodies[0]),
+                self.joint_name(chain[0])
+            )));
+        };
+        let centre = self.bounds(&shapes).centre() - elbow;
+        let direction = if centre.norm() > SAME_PLACE_M {
+            centre.normalize()
+        } else {
+            let axis = largest
+                .long_axis()
+                .map(|a| self.draft(a))
+                .unwrap_or_else(Vector3::x);
+            if axis.x < 0.0 { -axis } else { axis }
+        };
+        let world_direction = self.draft(direction);
+        let reach = support(&shapes, &world_direction) - self.draft(elbow).dot(&world_direction);
+        Ok(Forearm {
+            elbow,
+            wrist: elbow + reach * direction,
+            direction,
+            joints: chain[1..].to_vec(),
+            bodies,
+            to_joint: false,
+        })
+    }
+
+    /// The forearm's radius about its axis: the thinnest extent of its shapes around the axis.
+    fn forearm_radius(&self, side: &str, elbow_roll: usize, forearm: &Forearm) -> Result<f64> {
+        let shapes = self.shapes(&forearm.bodies, true);
+        if shapes.is_empty() {
+            return Err(self.missing(format!(
+                "the {side} forearm (link {}, after {}) has no collision shape to measure its \
+                 radius on (load the robot with --shapes-from-inertia, or add a <collision> \
+                 shape)",
+                self.body_name(forearm.bodies[0]),
+                self.joint_name(elbow_roll)
+            )));
+        }
+        let d = self.draft(forearm.direction);
+        let helper = if d.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::z()
+        };
+        let e1 = d.cross(&helper).normalize();
+        let e2 = d.cross(&e1);
+        let elbow = self.draft(forearm.elbow);
+        let radius = (0..16)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 16.0;
+                let u = t.cos() * e1 + t.sin() * e2;
+                support(&shapes, &u) - elbow.dot(&u)
+            })
+            .fold(f64::INFINITY, f64::min);
+        Ok(round(radius.max(0.0)))
+    }
+
+    /// The profile from the legs and arms; adds the contact frames.
+    fn profile(&mut self, legs: &[Leg; 2], arms: &[Arm; 2], trunk: usize) -> Result<RobotProfile> {
+        let robot = self.robot;
+        let prefix = ["l", "r"];
+        let side_name = ["left", "right"];
+        // Toes: the front bottom edge of each foot.
+        let mut toe_center = Vec::new();
+        let mut toes = Vec::new();
+        for side in 0..2 {
+            let foot = legs[side].foot;
+            let b = self.bounds(&self.main_shapes_of(foot, &format!("{} foot", side_name[side]))?);
+            let (front, bottom, middle) = (b.max.x, b.min.z, b.centre().y);
+            let half = TOE_WIDTH_FRACTION * 0.5 * (b.max.y - b.min.y);
+            let p = prefix[side];
+            toe_center.push(self.add_frame(
+                &format!("{p}_toe"),
+                foot,
+                Vector3::new(front, middle, bottom),
+            ));
+            toes.push(vec![
+                self.add_frame(
+                    &format!("{p}_toe_left"),
+                    foot,
+                    Vector3::new(front, middle + half, bottom),
+                ),
+                self.add_frame(
+                    &format!("{p}_toe_right"),
+                    foot,
+                    Vector3::new(front, middle - half, bottom),
+                ),
+            ]);
+        }
+        self.findings.push(format!(
+            "toes: on the front bottom edge of each foot's collision shapes, the middle and \
+             {TOE_WIDTH_FRACTION} of the half width to either side"
+        ));
+        // Forearms.
+        let mut forearms = Vec::new();
+        for (side, arm) in arms.iter().enumerate() {
+            let p = prefix[side];
+            forearms.push(vec![
+                self.add_frame(&format!("{p}_elbow_contact"), arm.forearm_body, arm.elbow),
+                self.add_frame(&format!("{p}_wrist_contact"), arm.forearm_body, arm.wrist),
+            ]);
+        }
+        let radius = arms[0].radius.min(arms[1].radius);
+        // Knees: the front of the shin at the knee.
+        let mut knees = Vec::new();
+        for side in 0..2 {
+            let knee = legs[side].pitch[1];
+            let shin = robot.joints()[knee].child_body;
+            let b = self.bounds(&self.main_shapes_of(shin, &format!("{} shin", side_name[side]))?);
+            let o = self.origin(knee);
+            knees.push(self.add_frame(
+                &format!("{}_knee_contact", prefix[side]),
+                shin,
+                Vector3::new(b.max.x, o.y, o.z),
+            ));
+        }
+        // The trunk: the front centre and lower front corners of its shapes.
+        let b = self.bounds(&self.main_shapes_of(trunk, "trunk")?);
+        let chest = self.add_frame(
+            "chest_contact",
+            trunk,
+            Vector3::new(b.max.x, b.centre().y, b.centre().z),
+        );
+        let trunk_edge = vec![
+            self.add_frame(
+                "chest_bottom_left",
+                trunk,
+                Vector3::new(b.max.x, b.max.y, b.min.z),
+            ),
+            self.add_frame(
+                "chest_bottom_right",
+                trunk,
+                Vector3::new(b.max.x, b.min.y, b.min.z),
+            ),
+        ];
+        self.findings.push(format!(
+            "knees on the front of the shins at the knee joints; chest at the front centre of \
+             the trunk's ({}) collision shapes, trunk edge at their lower front corners",
+            self.body_name(trunk)
+        ));
+        let trunk_spheres = self.trunk_spheres(legs);
+        let spacing = self.forearm_spacing(arms);
+        let method = self.arm_method(arms, &forearms);
+        let planar_joint = |i: usize| PlanarJoint {
+            left: self.joint_name(legs[0].pitch[i]).to_string(),
+            right: self.joint_name(legs[1].pitch[i]).to_string(),
+            sign: None,
+            offset_deg: None,
+        };
+        let arm_joints = |a: &Arm| ArmJoints {
+            shoulder_roll: self.joint_name(a.shoulder_roll).to_string(),
+            elbow_yaw: self.joint_name(a.elbow_yaw).to_string(),
+            elbow_roll: self.joint_name(a.elbow_roll).to_string(),
+            wrist_yaw: a.wrist_yaw.map(|j| self.joint_name(j).to_string()),
+        };
+        let planar = PlanarJoints {
+            ankle: planar_joint(2),
+            knee: planar_joint(1),
+            hip: planar_joint(0),
+            shoulder: PlanarJoint {
+                left: self.joint_name(arms[0].shoulder_pitch).to_string(),
+                right: self.joint_name(arms[1].shoulder_pitch).to_string(),
+                sign: None,
+                offset_deg: None,
+            },
+        };
+        let arm = ArmProfile {
+            method,
+            forearm_spacing_m: spacing,
+            left: arm_joints(&arms[0]),
+            right: arm_joints(&arms[1]),
+        };
+        let fixed_joints_deg = self.fixed_joints(&planar, &arm);
+        let [toes_left, toes_right]: [Vec<String>; 2] =
+            toes.try_into().map_err(|_| self.missing("toes".into()))?;
+        let [forearms_left, forearms_right]: [Vec<String>; 2] = forearms
+            .try_into()
+            .map_err(|_| self.missing("forearms".into()))?;
+        let name = if robot.name().trim().is_empty() {
+            "robot (draft)".to_string()
+        } else {
+            format!("{} (draft)", robot.name())
+        };
+        Ok(RobotProfile {
+            name,
+            planar,
+            arm,
+            contacts: ContactProfile {
+                toe_center: sides(toe_center),
+                toes: Sides {
+                    left: toes_left,
+                    right: toes_right,
+                },
+                forearms: Sides {
+                    left: forearms_left,
+                    right: forearms_right,
+                },
+                forearm_radius_m: radius,
+                knees: sides(knees),
+                chest,
+                trunk_edge,
+                trunk_spheres,
+            },
+            fixed_joints_deg,
+            frames: BTreeMap::new(),
+            shapes: Vec::new(),
+        })
+    }
+
+    /// The centres of the largest sphere on each hip (the bodies between the trunk and the hip
+    /// pitch joint), when both hips have one.
+    fn trunk_spheres(&mut self, legs: &[Leg; 2]) -> Vec<String> {
+        let robot = self.robot;
+        let mut found = Vec::new();
+        for (side, leg) in legs.iter().enumerate() {
+            let path = robot.supporting_joints(leg.foot);
+            let hip_bodies: Vec<usize> = path
+                .iter()
+                .take_while(|&&j| j != leg.pitch[0])
+                .map(|&j| robot.joints()[j].child_body)
+                .collect();
+            let sphere = robot
+                .collisions()
+                .iter()
+                .filter(|c| hip_bodies.contains(&c.body))
+                .filter_map(|c| match c.shape {
+                    Shape::Sphere { radius } => Some((c, radius)),
+                    _ => None,
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            match sphere {
+                Some((c, _)) => found.push((side, c.body, c.placement.translation.vector)),
+                None => {
+                    self.findings.push(
+                        "trunk spheres: none (no sphere shape on the hips between the trunk and \
+                         the hip pitch joints)"
+                            .into(),
+                    );
+                    return Vec::new();
+                }
+            }
+        }
+        let names: Vec<String> = found
+            .into_iter()
+            .map(|(side, body, centre)| {
+                self.add_local_frame(&format!("{}_hip_contact", ["l", "r"][side]), body, centre)
+            })
+            .collect();
+        self.findings.push(format!(
+            "trunk spheres: the centres of the hips' sphere shapes ({})",
+            names.join(", ")
+        ));
+        names
+    }
+
+    /// d_f: [`FOREARM_SPACING_RATIO`] times the shoulders' distance, at most the shoulders'
+    /// distance plus 1.8 upper arms (so that the elbows need not point straight sideways).
+    fn forearm_spacing(&mut self, arms: &[Arm; 2]) -> f64 {
+        let shoulders = [0, 1].map(|s| self.origin(arms[s].shoulder_pitch));
+        let d_s = (shoulders[0].y - shoulders[1].y).abs();
+        let upper_arm = (arms[0].elbow - shoulders[0]).norm();
+        let wanted = FOREARM_SPACING_RATIO * d_s;
+        let cap = d_s + 2.0 * 0.9 * upper_arm;
+        let spacing = (wanted.min(cap) * 1e4).round() / 1e4;
+        self.findings.push(format!(
+            "forearm spacing {spacing:.4} m: {FOREARM_SPACING_RATIO:.3} x the shoulders' {d_s:.4} m \
+             (the Nao's ratio){}",
+            if wanted > cap {
+                format!(", limited by the upper arm ({upper_arm:.4} m)")
+            } else {
+                String::new()
+            }
+        ));
+        spacing
+    }
+
+    /// `nao` when the crawl model's closed form accepts both arms, else `numerical`.
+    fn arm_method(&mut self, arms: &[Arm; 2], forearms: &[Vec<String>]) -> ArmMethod {
+        for (arm, frames) in arms.iter().zip(forearms) {
+            let elbow = self.frame_world(&frames[0]);
+            let wrist = self.frame_world(&frames[1]);
+            if let Some((j, what)) = closed_form_arm_problem(
+                self.robot,
+                &self.ws,
+                [arm.shoulder_roll, arm.elbow_yaw, arm.elbow_roll],
+                elbow,
+                Some(wrist),
+            ) {
+                self.findings.push(format!(
+                    "arm method numerical: joint {} {what}, so the closed form for arms built \
+                     like the Nao's does not apply",
+                    self.joint_name(j)
+                ));
+                return ArmMethod::Numerical;
+            }
+        }
+        self.findings
+            .push("arm method nao: both arms are built like the Nao's (closed form)".into());
+        ArmMethod::Nao
+    }
+
+    /// Every joint the crawl does not move (and that follows no other), at 0 degrees.
+    fn fixed_joints(&mut self, planar: &PlanarJoints, arm: &ArmProfile) -> BTreeMap<String, f64> {
+        let mut used: BTreeSet<&str> = BTreeSet::new();
+        for j in planar.in_order() {
+            used.insert(&j.left);
+            used.insert(&j.right);
+        }
+        for a in [&arm.left, &arm.right] {
+            used.extend([&a.shoulder_roll, &a.elbow_yaw, &a.elbow_roll].map(String::as_str));
+            used.extend(a.wrist_yaw.as_deref());
+        }
+        let fixed: BTreeMap<String, f64> = self
+            .robot
+            .joints()
+            .iter()
+            .filter(|j| j.mimic.is_none() && !used.contains(j.name.as_str()))
+            .map(|j| (j.name.clone(), 0.0))
+            .collect();
+        let names: Vec<&str> = fixed.keys().map(String::as_str).collect();
+        self.findings.push(format!(
+            "held at 0 deg (fixed_joints_deg; mimic joints follow their leader): {}",
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
+        ));
+        fixed
+    }
+}
+
+/// A forearm as found (draft frame).
+struct Forearm {
+    elbow: Vector3<f64>,
+    wrist: Vector3<f64>,
+    /// Unit, from the elbow to the wrist.
+    direction: Vector3<f64>,
+    /// The joints after the elbow up to those at the wrist (the wrist yaw's candidates).
+    joints: Vec<usize>,
+    /// The bodies of the forearm (the elbow's child up to the wrist).
+    bodies: Vec<usize>,
+    /// Whether the wrist is a joint (else the far end of the shapes).
+    to_joint: bool,
+}
+
+/// The first two of `v` as left and right.
+fn sides(v: Vec<String>) -> Sides<String> {
+    let mut it = v.into_iter();
+    Sides {
+        left: it.next().unwrap_or_default(),
+        right: it.next().unwrap_or_default(),
+    }
+}
