@@ -23,6 +23,9 @@ pub struct Cli {
 pub enum Command {
     /// Describe a robot model: joints, limits, mass, centre of mass, frames.
     Robot(RobotArgs),
+    /// Draft a robot profile from a robot's URDF (legs, arms, pitch joints, contact points) for
+    /// you to review.
+    Profile(ProfileArgs),
     /// Build the pseudo-static torque table over the (theta3, theta4, alpha) grid, or compare two.
     Table(TableCommand),
     /// Optimize the closed-chain phase: nominal and optimized torque cost and violations.
@@ -405,6 +408,20 @@ pub struct RobotArgs {
     pub json: bool,
     /// Also write the output to this file.
     #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `crawlgait profile`.
+#[derive(Debug, Args)]
+pub struct ProfileArgs {
+    /// The robot.
+    #[command(flatten)]
+    pub robot: RobotChoice,
+    /// Print the draft and its findings as JSON instead of the profile's TOML.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the output to this file (atomically) instead of printing it.
+    #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
 

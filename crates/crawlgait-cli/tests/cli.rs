@@ -381,3 +381,68 @@ fn bad_gait_files_exit_2_naming_the_file_and_field() {
     ]);
     assert!(out.exists());
 }
+
+#[test]
+fn a_drafted_nao_profile_poses_the_nao() {
+    let scratch = Scratch::new("profile-draft");
+    let out = scratch.path("draft.toml");
+    let output = run(&["profile", "--robot", "nao", "--out", s(&out)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(
+        stdout(&output).is_empty(),
+        "--out writes instead of printing"
+    );
+    assert!(
+        stderr(&output).contains("finding: left leg: base_link -> l_ankle"),
+        "{}",
+        stderr(&output)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with("# A DRAFT robot profile"), "{text}");
+    assert!(text.contains("\n# - left arm:"), "{text}");
+    let value = pose_json(&[
+        "--robot",
+        "nao",
+        "--profile",
+        s(&out),
+        "--elbow-distance",
+        "0.41",
+    ]);
+    let contacts = value["contacts"].as_array().unwrap();
+    for kind in ["toe", "forearm"] {
+        let of_kind: Vec<&Value> = contacts.iter().filter(|c| c["kind"] == kind).collect();
+        assert_eq!(of_kind.len(), 4, "{kind}: {value}");
+        for contact in of_kind {
+            assert!(
+                contact["name"]
+                    .as_str()
+                    .is_some_and(|n| n.ends_with("_draft")),
+                "{contact}"
+            );
+            assert_abs_diff_eq!(number(&contact["world_m"][2]), 0.0, epsilon = 1e-6);
+        }
+    }
+    // --json: the same profile, with the findings.
+    let value = json(&succeed(&["profile", "--json"]));
+    assert_eq!(value["profile"]["planar"]["knee"]["left"], "LKneePitch");
+    assert!(value["findings"].as_array().is_some_and(|f| !f.is_empty()));
+}
+
+#[test]
+fn profile_of_a_bad_robot_exits_2() {
+    fail(
+        &["profile", "--robot", "/nonexistent-crawlgait/missing.urdf"],
+        &["missing.urdf"],
+    );
+    let scratch = Scratch::new("profile-bad");
+    let arm = scratch.path("arm.urdf");
+    std::fs::write(
+        &arm,
+        r#"<robot name="arm"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    fail(
+        &["profile", "--robot", s(&arm)],
+        &["drafting a profile", "no two feet"],
+    );
+}

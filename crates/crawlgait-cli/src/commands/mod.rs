@@ -7,6 +7,7 @@ pub mod gait;
 mod optimize;
 mod pose;
 mod pose_batch;
+mod profile;
 pub mod report;
 mod robot;
 mod run;
@@ -38,6 +39,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
     crate::progress::set_quiet(cli.quiet);
     match cli.command {
         Command::Robot(args) => robot::run(&args),
+        Command::Profile(args) => profile::run(&args),
         Command::Table(args) => table::run(&args),
         Command::Optimize(args) => optimize::run(&args),
         Command::Run(args) => run::run(&args),
