@@ -91,3 +91,63 @@ fn an_unreachable_default_grid_says_which_flags_to_give() {
     );
     assert!(!message.contains("NaN"), "{message}");
 }
+
+/// Issue #14 item 8: Romeo (PyPI example-robot-data 6.0.0, unmodified, meshes as shipped) with
+/// the profile `crawlgait profile` drafted for it (`examples/robots/romeo.toml`): its shoulder
+/// pitch is tilted 26.5 deg, its own map suggests d_e 1.016 m, and there it poses within its
+/// limits with its contacts on the floor and builds a table. Skipped with a note unless
+/// `CRAWLGAIT_EXAMPLE_ROBOT_DATA` names the unpacked package (`.ci/run` fetches it).
+#[test]
+fn romeo_poses_and_builds_a_table_with_its_drafted_profile() {
+    let Some(root) = std::env::var_os("CRAWLGAIT_EXAMPLE_ROBOT_DATA") else {
+        eprintln!("note: CRAWLGAIT_EXAMPLE_ROBOT_DATA is not set; skipping Romeo");
+        return;
+    };
+    let urdf = std::path::PathBuf::from(root).join("robots/romeo_description/urdf/romeo.urdf");
+    let profile = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/robots/romeo.toml"
+    );
+    let robot = ["--robot", s(&urdf), "--profile", profile];
+    let mut args = vec!["pose"];
+    args.extend(robot);
+    args.extend([
+        "--theta3",
+        "10",
+        "--theta4",
+        "-20",
+        "--alpha",
+        "-90",
+        "--elbow-distance",
+        "1.016",
+        "--json",
+    ]);
+    let pose = json(&succeed(&args));
+    assert!(
+        pose["limit_violations"].as_array().unwrap().is_empty(),
+        "{pose}"
+    );
+    assert!(number(&pose["lowest_point_m"]) > -1e-3, "{pose}");
+    for contact in pose["contacts"].as_array().unwrap() {
+        assert!(number(&contact["world_m"][2]).abs() < 1e-6, "{contact}");
+    }
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("romeo-table");
+    std::fs::create_dir_all(&dir).unwrap();
+    let table = dir.join("romeo.csv");
+    let mut args = vec!["table"];
+    args.extend(robot);
+    args.extend([
+        "--theta3",
+        "0:20:10",
+        "--theta4",
+        "-40:0:10",
+        "--alpha",
+        "-90:-80:10",
+        "--elbow-distance",
+        "1.016",
+        "--out",
+        s(&table),
+    ]);
+    let out = succeed(&args);
+    assert!(out.contains("ok 30, infeasible 0, unreachable 0"), "{out}");
+}

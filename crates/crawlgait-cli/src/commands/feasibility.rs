@@ -113,11 +113,25 @@ fn as_text(model: &CrawlModel, map: &Feasibility) -> String {
             let _ = writeln!(out, "flags: {flags}");
         }
         _ => {
-            let _ = writeln!(
-                out,
-                "\nno pose is feasible at any scanned distance: every closed-chain pose puts a joint \
-                 beyond its limits or the body into the floor (see the counts above)"
+            let sum =
+                |f: fn(&crawlgait_core::kinematics::feasibility::ElbowDistanceScan) -> usize| {
+                    map.scans.iter().map(f).sum::<usize>()
+                };
+            let (limits, floor, unsolved) = (
+                sum(|s| s.beyond_limits),
+                sum(|s| s.in_floor),
+                sum(|s| s.unsolved),
             );
+            let why = if limits + floor + unsolved == 0 {
+                "the planar chain never closes with its joints above the floor".to_string()
+            } else {
+                format!(
+                    "of the poses whose planar chain closes, {limits} put a joint beyond its \
+                     limits, {floor} put the body into the floor and {unsolved} have no arm \
+                     solution (the arms cannot lay the forearms flat at the elbow points)"
+                )
+            };
+            let _ = writeln!(out, "\nno pose is feasible at any scanned distance: {why}");
         }
     }
     out

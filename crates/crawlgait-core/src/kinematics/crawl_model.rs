@@ -20,7 +20,7 @@ use nalgebra::{IsometryMatrix3, Point3, Vector3};
 use super::closed_chain::{
     ClosedChain, common_elbow_distance_interval, common_elbow_distance_interval_from,
 };
-use super::forward::{forward_kinematics, frame_placement};
+use super::forward::{frame_placement, zero_pose};
 use super::profile::{ArmMethod, RobotProfile};
 use crate::model::{RobotModel, Workspace};
 use crate::units::deg_to_rad;
@@ -508,6 +508,10 @@ fn resolve_frames(robot: &RobotModel, profile: &RobotProfile) -> Result<CrawlFra
     })
 }
 
+/// How far (m) a right planar joint may be from the mirror image of the left one in the zero
+/// pose (0.1 mm).
+pub const MIRROR_TOLERANCE_M: f64 = 1e-4;
+
 /// The largest tilt of a shoulder pitch axis out of the sagittal plane's normal that the
 /// numerical arm takes (45 deg; Romeo's is 26.5, iCub's 15, Unitree G1's 16).
 pub const MAX_SHOULDER_TILT_RAD: f64 = std::f64::consts::FRAC_PI_4;
@@ -518,13 +522,7 @@ fn derive_geometry(
     joints: &CrawlJoints,
     frames: &CrawlFrames,
 ) -> Result<PlanarGeometry> {
-    let mut ws = Workspace::new(robot);
-    forward_kinematics(
-        robot,
-        &mut ws,
-        &IsometryMatrix3::identity(),
-        &robot.neutral_configuration(),
-    );
+    let ws = zero_pose(robot);
     let bad = |field: &str, value: String, reason: String| Error::InvalidModel {
         source_name: format!("profile {} on {}", profile.name, robot.source()),
         element: "profile",
@@ -560,10 +558,13 @@ fn derive_geometry(
         phi[i] = angle_of(p[i], p[i + 1]);
         lengths[i] = distance(p[i], p[i + 1]);
     }
-    // The right side must mirror the left.
+    // The right side must mirror the left. The planar geometry is the left side's, so a right
+    // side off by up to MIRROR_TOLERANCE_M (real URDFs: iCub's ankles 8 um, the G1's shoulders
+    // 10 um) puts its contacts off by as much.
     for i in 0..4 {
         let (l, r) = (joint_point(i, 0), joint_point(i, 1));
-        if (l.x - r.x).abs() > 1e-9 || (l.z - r.z).abs() > 1e-9 || (l.y + r.y).abs() > 1e-9 {
+        let tol = MIRROR_TOLERANCE_M;
+        if (l.x - r.x).abs() > tol || (l.z - r.z).abs() > tol || (l.y + r.y).abs() > tol {
             return Err(bad(
                 "planar",
                 format!(
@@ -573,7 +574,10 @@ fn derive_geometry(
                     robot.joints()[joints.planar[i][1]].name,
                     r.coords.as_slice()
                 ),
-                "the left and right planar joints must mirror each other in the zero pose".into(),
+                format!(
+                    "the left and right planar joints must mirror each other in the zero pose \
+                     (to {MIRROR_TOLERANCE_M} m)"
+                ),
             ));
         }
     }
@@ -658,13 +662,7 @@ fn derive_arm_layout(
     joints: &CrawlJoints,
     frames: &CrawlFrames,
 ) -> Result<ArmLayout> {
-    let mut ws = Workspace::new(robot);
-    forward_kinematics(
-        robot,
-        &mut ws,
-        &IsometryMatrix3::identity(),
-        &robot.neutral_configuration(),
-    );
+    let ws = zero_pose(robot);
     let joint_frame =
         |j: usize| ws.body_placements[robot.joints()[j].parent_body] * robot.joints()[j].origin;
     let axis = |j: usize| robot.joints()[j].axis.into_inner();
@@ -699,7 +697,6 @@ fn derive_arm_layout(
             .vector;
         layout.elbow_in_roll_frame[side] =
             roll_frame.rotation.inverse() * (elbow - roll_frame.translation.vector);
-        let is_along = |v: Vector3<f64>, k: usize| (v[k].abs() - 1.0).abs() < 1e-9;
         layout.roll_axis_sign[side] = axis(roll).z.signum();
         layout.yaw_axis_sign[side] = axis(yaw).x.signum();
         layout.elbow_roll_axis_sign[side] = axis(elbow_roll).z.signum();
@@ -711,34 +708,13 @@ fn derive_arm_layout(
             None => have_wrists = false,
         }
         if closed_form {
-            if !is_along(axis(roll), 2) {
-                return Err(refuse(roll, "does not turn about its frame's z axis"));
-            }
-            if !is_along(axis(yaw), 0) {
-                return Err(refuse(yaw, "does not turn about its frame's x axis"));
-            }
-            if !is_along(axis(elbow_roll), 2) {
-                return Err(refuse(elbow_roll, "does not turn about its frame's z axis"));
-            }
-            let relative = joint_frame(yaw).inverse() * joint_frame(elbow_roll);
-            if relative.rotation.angle() > 1e-9
-                || relative.translation.vector.norm() > 1e-9
-                || layout.elbow_in_roll_frame[side].z.abs() > 1e-9
+            let wrist = frames.forearms[side]
+                .get(1)
+                .map(|&w| frame_placement(robot, &ws, w).translation.vector);
+            if let Some((j, what)) =
+                closed_form_arm_problem(robot, &ws, joints.arm[side], elbow, wrist)
             {
-                return Err(refuse(
-                    elbow_roll,
-                    "is not at the elbow yaw joint with the same axes",
-                ));
-            }
-            if let Some(&wrist) = frames.forearms[side].get(1) {
-                let along = joint_frame(elbow_roll).rotation.inverse()
-                    * (frame_placement(robot, &ws, wrist).translation.vector - elbow);
-                if along.y.abs() > 1e-9 || along.z.abs() > 1e-9 || along.x <= 0.0 {
-                    return Err(refuse(
-                        elbow_roll,
-                        "has a forearm that does not run along its x axis",
-                    ));
-                }
+                return Err(refuse(j, what));
             }
         }
     }
@@ -746,4 +722,53 @@ fn derive_arm_layout(
         layout.wrists = Some(wrists);
     }
     Ok(layout)
+}
+
+/// Why the closed-form (Nao) arm mapping cannot pose an arm with shoulder roll, elbow yaw and
+/// elbow roll joints `[roll, yaw, elbow_roll]`, its elbow point and (when known) a point further
+/// along the forearm axis (world, in the zero pose `ws`): the joint and what is wrong with it, or
+/// `None` when the arm is built like the Nao's.
+pub(crate) fn closed_form_arm_problem(
+    robot: &RobotModel,
+    ws: &Workspace,
+    [roll, yaw, elbow_roll]: [usize; 3],
+    elbow: Vector3<f64>,
+    wrist: Option<Vector3<f64>>,
+) -> Option<(usize, &'static str)> {
+    let joint_frame =
+        |j: usize| ws.body_placements[robot.joints()[j].parent_body] * robot.joints()[j].origin;
+    let axis = |j: usize| robot.joints()[j].axis.into_inner();
+    let is_along = |v: Vector3<f64>, k: usize| (v[k].abs() - 1.0).abs() < 1e-9;
+    if !is_along(axis(roll), 2) {
+        return Some((roll, "does not turn about its frame's z axis"));
+    }
+    if !is_along(axis(yaw), 0) {
+        return Some((yaw, "does not turn about its frame's x axis"));
+    }
+    if !is_along(axis(elbow_roll), 2) {
+        return Some((elbow_roll, "does not turn about its frame's z axis"));
+    }
+    let roll_frame = joint_frame(roll);
+    let elbow_in_roll_frame =
+        roll_frame.rotation.inverse() * (elbow - roll_frame.translation.vector);
+    let relative = joint_frame(yaw).inverse() * joint_frame(elbow_roll);
+    if relative.rotation.angle() > 1e-9
+        || relative.translation.vector.norm() > 1e-9
+        || elbow_in_roll_frame.z.abs() > 1e-9
+    {
+        return Some((
+            elbow_roll,
+            "is not at the elbow yaw joint with the same axes",
+        ));
+    }
+    if let Some(wrist) = wrist {
+        let along = joint_frame(elbow_roll).rotation.inverse() * (wrist - elbow);
+        if along.y.abs() > 1e-9 || along.z.abs() > 1e-9 || along.x <= 0.0 {
+            return Some((
+                elbow_roll,
+                "has a forearm that does not run along its x axis",
+            ));
+        }
+    }
+    None
 }
