@@ -508,3 +508,36 @@ fn segments_are_slowed_to_keep_their_torques_within_the_limits() {
         "{factor} {slowed_s} {fast_s}"
     );
 }
+
+/// Issue #14 item 3: a resting sphere is a point on a link with a radius in the profile's
+/// `[frames]` when the URDF has no sphere there (here the Nao's hip spheres made boxes inside
+/// them): the cycle builds with the radius given, and without it the error names the key to add.
+#[test]
+fn a_resting_sphere_may_be_a_profile_point_with_a_radius() {
+    use crawlgait_core::kinematics::crawl_model::ElbowDistance;
+    use crawlgait_core::kinematics::profile::RobotProfile;
+    let text = crawlgait_core::model::nao::NAO_URDF.replace(
+        r#"<geometry><sphere radius="0.04"/></geometry>"#,
+        r#"<geometry><box size="0.04 0.04 0.04"/></geometry>"#,
+    );
+    assert_ne!(text, crawlgait_core::model::nao::NAO_URDF);
+    let robot = std::sync::Arc::new(
+        crawlgait_core::model::urdf::from_urdf_str(&text, "boxed hips").unwrap(),
+    );
+    let (p, params) = nominal();
+    let without = RobotProfile::nao();
+    let (model, _) = CrawlModel::new(robot.clone(), without, ElbowDistance::Given(0.415)).unwrap();
+    let message = build_cycle(&model, &p, &params, &CycleSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("l_hip_contact") && message.contains("radius_m"),
+        "{message}"
+    );
+    let mut with = RobotProfile::nao();
+    for name in ["l_hip_contact", "r_hip_contact"] {
+        with.frames.get_mut(name).unwrap().radius_m = Some(0.04);
+    }
+    let (model, _) = CrawlModel::new(robot, with, ElbowDistance::Given(0.415)).unwrap();
+    build_cycle(&model, &p, &params, &CycleSettings::default()).unwrap();
+}

@@ -141,6 +141,10 @@ pub struct ProfileFrame {
     pub link: String,
     /// Its position in the link's frame (m).
     pub xyz_m: [f64; 3],
+    /// For a resting sphere's centre (`contacts.trunk_spheres`): the sphere's radius (m), used
+    /// when no sphere collision shape is centred there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
 }
 
 /// A primitive collision shape on a link, for links the URDF gives no usable collision
@@ -285,6 +289,15 @@ impl RobotProfile {
             let field = format!("frames.{name}");
             for x in f.xyz_m {
                 crate::error::ensure_finite(&format!("{field}.xyz_m"), x)?;
+            }
+            if let Some(r) = f.radius_m {
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(Error::invalid_parameter(
+                        format!("{field}.radius_m"),
+                        r,
+                        "must be a positive number of metres",
+                    ));
+                }
             }
             let link = robot.frame(robot.frame_id(&f.link).map_err(|_| {
                 Error::invalid_parameter(

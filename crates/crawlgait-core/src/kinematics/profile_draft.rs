@@ -382,6 +382,7 @@ impl<'a> Drafter<'a> {
             ProfileFrame {
                 link: self.body_name(body).to_string(),
                 xyz_m: [local.x, local.y, local.z],
+                radius_m: None,
             },
         );
         unique

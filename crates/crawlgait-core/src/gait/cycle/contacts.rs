@@ -34,13 +34,18 @@ pub(super) fn contacts(model: &CrawlModel) -> Result<Contacts> {
     let trunk_edge = f.trunk_edge.iter().map(|&id| point(id, 0.0)).collect();
     let mut hips = Vec::new();
     for &id in &f.trunk_spheres {
-        let radius = sphere_radius_at(&model.robot, id).ok_or_else(|| {
-            Error::invalid_parameter(
-                "contacts.trunk_spheres",
-                &model.robot.frame(id).name,
-                "names a frame that is not the centre of a sphere collision shape",
-            )
-        })?;
+        let name = &model.robot.frame(id).name;
+        let given = model.profile.frames.get(name).and_then(|f| f.radius_m);
+        let radius = sphere_radius_at(&model.robot, id)
+            .or(given)
+            .ok_or_else(|| {
+                Error::invalid_parameter(
+                    "contacts.trunk_spheres",
+                    name,
+                    "names a frame that is not the centre of a sphere collision shape and has no \
+                 radius_m in the profile's [frames]",
+                )
+            })?;
         hips.push(point(id, radius));
     }
     if f.trunk_edge.is_empty() {
