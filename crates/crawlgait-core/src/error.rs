@@ -64,6 +64,15 @@ pub enum Error {
         /// Per link, what is wrong.
         problems: Vec<String>,
     },
+    /// No single toe-to-elbow distance closes every pose of the grid the default distance is
+    /// chosen over (the seed's Table 1 for the Nao): the robot needs its own grid and d_e.
+    #[error(
+        "invalid --elbow-distance = the default (the middle of the grid's common interval): no single toe-to-elbow distance closes every pose of the (theta3, theta4, alpha) grid with the joints above the floor (the chain spans at most {reach_m:.4} m); give --elbow-distance M and a grid this robot reaches (--theta3/--theta4/--alpha; `crawlgait feasibility` maps them)"
+    )]
+    GridUnreachable {
+        /// The longest distance the chain spans (m).
+        reach_m: f64,
+    },
     /// A name that does not exist (joint, link, frame, robot, optimizer, ...).
     #[error("unknown {kind} '{name}'{}", if .known.is_empty() { String::new() } else { format!(" (known: {})", .known) })]
     Unknown {

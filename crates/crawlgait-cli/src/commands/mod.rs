@@ -245,13 +245,13 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
             ElbowDistance::table1(),
         ),
     };
+    let context =
+        || format!("setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl");
     let (model, reachable_elbow_distance) = match result {
         Ok(built) => built,
         // The default distance is set by the Nao's Table 1 grid: for a robot that cannot reach
         // it, say which flags to give and to what, from the robot's own feasibility map.
-        Err(e @ crawlgait_core::Error::InvalidParameter { .. })
-            if given.is_none() && e.to_string().starts_with("invalid --elbow-distance") =>
-        {
+        Err(e @ crawlgait_core::Error::GridUnreachable { .. }) => {
             let suggestion = CrawlModel::new(robot, profile, ElbowDistance::Given(0.1))
                 .and_then(|(m, _)| {
                     // A coarse map: a hint in seconds, not minutes, for numerical arms.
@@ -274,19 +274,9 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
                          no feasible pose at any distance"
                     .to_string(),
             };
-            return Err(anyhow::Error::new(e).context(hint)).with_context(|| {
-                format!(
-                    "setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl"
-                )
-            });
+            return Err(anyhow::Error::new(e).context(hint)).with_context(context);
         }
-        Err(e) => {
-            return Err(anyhow::Error::new(e)).with_context(|| {
-                format!(
-                    "setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl"
-                )
-            });
-        }
+        Err(e) => return Err(anyhow::Error::new(e)).with_context(context),
     };
     Ok((
         LoadedCrawlModel {

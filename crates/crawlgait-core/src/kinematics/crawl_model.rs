@@ -321,28 +321,17 @@ impl CrawlModel {
         let joints = resolve_joints(&robot, &profile)?;
         let frames = resolve_frames(&robot, &profile)?;
         let geometry = derive_geometry(&robot, &profile, &joints, &frames)?;
-        let (d_e, interval) = match &elbow_distance {
-            ElbowDistance::Given(d) => (*d, None),
-            grid => {
-                let interval =
-                    reachable_elbow_distance_interval_fast(&geometry, grid).ok_or_else(|| {
-                        Error::invalid_parameter(
-                            "--elbow-distance",
-                            "the default (the middle of the grid's common interval)",
-                            format!(
-                                "no single toe-to-elbow distance closes every pose of the \
-                                     (theta3, theta4, alpha) grid with the joints above the \
-                                     floor (the chain spans at most {:.4} m); give \
-                                     --elbow-distance M and a grid this robot reaches \
-                                     (--theta3/--theta4/--alpha; `crawlgait feasibility` maps \
-                                     them)",
-                                geometry.lengths.iter().sum::<f64>()
-                            ),
-                        )
-                    })?;
-                (0.5 * (interval.0 + interval.1), Some(interval))
-            }
-        };
+        let (d_e, interval) =
+            match &elbow_distance {
+                ElbowDistance::Given(d) => (*d, None),
+                grid => {
+                    let interval = reachable_elbow_distance_interval_fast(&geometry, grid)
+                        .ok_or_else(|| Error::GridUnreachable {
+                            reach_m: geometry.lengths.iter().sum(),
+                        })?;
+                    (0.5 * (interval.0 + interval.1), Some(interval))
+                }
+            };
         let chain = ClosedChain::new(geometry.lengths, d_e, geometry.elbow_height)?;
         let mut template = robot.neutral_configuration();
         for (name, value) in &profile.fixed_joints_deg {
