@@ -239,6 +239,11 @@ fn flags_override_the_file_and_the_file_overrides_the_defaults() {
         "-30:15:15",
         "--alpha",
         "-90:-30:20",
+        // A distance whose cycle this coarse grid's gait plays within the joint limits (the
+        // search over the 48 poses picks 0.3975 m, whose raise takes an ankle 1 mrad beyond
+        // its limit, and the run would exit 1 with its export refused).
+        "--elbow-distance",
+        "0.4",
     ]);
     let used = settings(&out);
     // Flags win.

@@ -98,8 +98,7 @@ fn bench_checks(c: &mut Criterion) {
             )
         })
     });
-    // The whole cycle of the best feasible nominal gait (89 frames; arms_forward's frames need
-    // the floor-point fallback, two or three solves each).
+    // The whole cycle of the best feasible nominal gait (every frame on its planned contacts).
     let parameterization = GaitParameterization::Seed12(Seed12 {
         alpha_start_rad: deg_to_rad(-45.0),
         alpha_end_rad: deg_to_rad(-88.0),

@@ -1021,6 +1021,14 @@
   </joint>
   <link name="l_wrist_contact"/>
 
+  <!-- crawlgait contact frame: far end of the hand box on its axis (80 mm beyond the wrist); ground contact = this point minus the 0.025 m contact radius -->
+  <joint name="l_hand_tip_joint" type="fixed">
+    <parent link="l_wrist"/>
+    <child link="l_hand_tip"/>
+    <origin rpy="0 0 0" xyz="0.08 0 0"/>
+  </joint>
+  <link name="l_hand_tip"/>
+
   <joint name="RShoulderPitch" type="revolute">
     <parent link="torso"/>
     <child link="RShoulder"/>
@@ -1212,6 +1220,14 @@
     <origin rpy="0 0 0" xyz="0.05595 0 0"/>
   </joint>
   <link name="r_wrist_contact"/>
+
+  <!-- crawlgait contact frame: far end of the hand box on its axis (80 mm beyond the wrist); ground contact = this point minus the 0.025 m contact radius -->
+  <joint name="r_hand_tip_joint" type="fixed">
+    <parent link="r_wrist"/>
+    <child link="r_hand_tip"/>
+    <origin rpy="0 0 0" xyz="0.08 0 0"/>
+  </joint>
+  <link name="r_hand_tip"/>
 
   <joint name="Accelerometer_sensor_fixedjoint" type="fixed">
     <parent link="torso"/>

@@ -185,51 +185,31 @@ fn the_default_cycle_is_counted_whole_with_the_model_of_each_figure() {
             + counts.unbalanced,
         cycle.frames.len()
     );
-    // Only arms_forward's frames leave their plan (the trunk and toes cannot hold the centre
-    // of mass ahead of them), and each of them says so.
+    // Every frame is carried by its planned contacts (one arm moves at a time, the other and
+    // the trunk and toes hold the centre of mass).
     for t in &report.frame_torques {
-        assert_eq!(
-            t.model == TorqueModel::PlannedContacts,
-            t.segment != "arms_forward",
-            "{t:?}"
-        );
+        assert_eq!(t.model, TorqueModel::PlannedContacts, "{t:?}");
     }
     assert_eq!(counts.unbalanced, 0);
     let peak = report.max_torque_ratio.as_ref().unwrap();
     let quasi = report.max_quasi_static_torque_ratio.as_ref().unwrap();
     println!("peak {peak:?}\nquasi-static {quasi:?}");
     assert!(peak.inertia_included && peak.ratio >= quasi.ratio);
-    // The shoulder pitch in arms_forward: the arm's own weight and inertia along the planned
-    // motion need at most 0.5 N m (38 % of 1.33 N m, measured 0.503 N m).
+    // The moving arm's shoulder pitch: its own weight and inertia along the planned motion stay
+    // within the limit, and the standing arm's carries its share of the body within it too.
     for p in report
         .segment_torque_peaks
         .iter()
-        .filter(|p| p.segment == "arms_forward" && p.joint.ends_with("ShoulderPitch"))
+        .filter(|p| p.segment.ends_with("arm_forward") && p.joint.ends_with("ShoulderPitch"))
     {
         println!("{p:?}");
-        assert!(p.ratio < 0.45, "{p:?}");
-        assert_eq!(p.frames_off_plan, 15);
-    }
-    // With every point within 25 mm of the floor as a support (the lifted forearms too), every
-    // frame is carried within the cones, and the shoulder pitch needs less (measured 26 %).
-    let wide = CheckSettings {
-        support_height_m: 0.025,
-        ..CheckSettings::default()
-    };
-    let wide = check_motion(&model.robot, &cycle.frames, &wide).unwrap();
-    assert_eq!(wide.torque_models.unbounded_least_squares, 0);
-    for p in wide
-        .segment_torque_peaks
-        .iter()
-        .filter(|p| p.segment == "arms_forward" && p.joint.ends_with("ShoulderPitch"))
-    {
-        println!("25 mm: {p:?}");
-        assert!(p.ratio < 0.3, "{p:?}");
+        assert!(p.ratio < 1.0, "{p:?}");
+        assert_eq!(p.frames_off_plan, 0);
     }
     let segments: std::collections::HashSet<_> = report
         .segment_torque_peaks
         .iter()
         .map(|p| p.segment.as_str())
         .collect();
-    assert_eq!(segments.len(), 5);
+    assert_eq!(segments.len(), 6);
 }

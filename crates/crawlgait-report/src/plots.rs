@@ -191,6 +191,17 @@ pub fn line_plot(plot: &LinePlot) -> Result<String> {
                     });
                 }
             }
+            // A line of one or two points is hardly a line: its points are marked too.
+            if line.points.len() < 3 {
+                chart
+                    .draw_series(
+                        line.points
+                            .iter()
+                            .filter(|(x, y)| x.is_finite() && y.is_finite())
+                            .map(|&p| Circle::new(p, 3, color.filled())),
+                    )
+                    .map_err(|e| err(e.to_string()))?;
+            }
         }
         if legend {
             chart

@@ -120,9 +120,8 @@ impl CycleRecord {
 }
 
 /// The checks that make a cycle unplayable: beyond a joint's position, velocity or torque
-/// limit, or a body in the floor. Stability and statics failures are not among them: while the
-/// forearms move forward the trunk tips on its edge at every distance (the cycle's known
-/// problem, README "The whole cycle"); they are reported, not ranked.
+/// limit, or a body in the floor. Stability and statics failures are reported, not ranked (the
+/// cycle of the embedded Nao has none at any distance).
 fn unplayable(kind: ViolationKind) -> bool {
     matches!(
         kind,

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use crawlgait_core::export::{ExportFormat, JointBounds, Trajectory, export};
-use crawlgait_core::gait::checks::{CheckSettings, MotionReport, ViolationKind, check_motion};
+use crawlgait_core::gait::checks::{CheckSettings, MotionReport, check_motion};
 use crawlgait_core::gait::cycle::{Cycle, CycleSettings, build_cycle};
 use crawlgait_core::gait::spline::{GaitParameterization, Parameterization};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
@@ -159,18 +159,6 @@ pub fn summary(c: &CheckedCycle) -> String {
         }
         for (segment, kind, count) in &groups {
             s += &format!("    {segment}: {kind} x {count}\n");
-        }
-        let known = r.violations.iter().all(|v| {
-            v.segment == "arms_forward"
-                && matches!(
-                    v.kind,
-                    ViolationKind::Stability | ViolationKind::StaticsInfeasible
-                )
-        });
-        if known {
-            s += "  (the known one: while the forearms move forward, the trunk tips onto its \
-                  edge; no resting pose within the joint limits holds the centre of mass \
-                  without the forearms: see README, \"The whole cycle\")\n";
         }
         s += "  first ones:\n";
         for v in r.violations.iter().take(5) {

@@ -6,36 +6,43 @@
 //! trunk resting on it: on the hip spheres or the torso's lower front edge, see the private
 //! module `resting`), toes at world x = 0:
 //!
-//! 1. `arms_forward` (open chain, carried by the trunk and the toes): the forearms are lifted
-//!    and carried forward to the floor points of the raise pose `A` while the trunk turns from
-//!    `B`'s tilt to `A`'s without slipping: rolling on the hip spheres (when `B` rests on them)
-//!    until the torso's edge touches, then turning about that edge.
-//! 2. `legs_forward` (open chain, carried by the trunk's edge and the forearms): the toes are
+//! 1. `right_arm_forward` (open chain, carried by the trunk, the toes and the left forearm and
+//!    hand flat on the floor): the trunk holds `B`'s tilt while the right arm is lifted and
+//!    carried forward, by a joint-space swing with a lift of its shoulder pitch, to its stand:
+//!    its hand tip (`contacts.hand_tips`) on the floor where `A`'s flat right forearm puts it,
+//!    the elbow up.
+//! 2. `left_arm_forward` (open chain, carried by the trunk, the toes and the right hand tip):
+//!    the left forearm is lifted and carried forward to `A`'s floor point while the trunk turns
+//!    from `B`'s tilt to `A`'s without slipping (rolling on the hip spheres when `B` rests on
+//!    them until the torso's edge touches, then turning about that edge); the right arm keeps its
+//!    hand tip where it is (`planted_arm`, solved on the 3-D arm) and its forearm comes down flat
+//!    onto the floor as the shoulder lowers.
+//! 3. `legs_forward` (open chain, carried by the trunk's edge and the forearms): the toes are
 //!    lifted (a joint-space swing of ankle, knee and hip with a knee or hip bend, the toes at
 //!    least half of `lift_clearance_m` up at mid-swing) and carried forward by `D`.
-//! 3. `raise` (transition, toes and forearms fixed): a closed-chain motion
+//! 4. `raise` (transition, toes and forearms fixed): a closed-chain motion
 //!    ([`closed_chain_configuration`]) from `A` to the extension pose.
-//! 4. `stroke` (closed chain, toes and forearms fixed): the optimized splines
+//! 5. `stroke` (closed chain, toes and forearms fixed): the optimized splines
 //!    `[theta3(t), theta4(t), alpha(t)]` from extension (`alpha_start`) to compression
 //!    (`alpha_end`), carrying the body forward.
-//! 5. `set_down` (transition, toes and forearms fixed): closed chain from compression to `B`,
+//! 6. `set_down` (transition, toes and forearms fixed): closed chain from compression to `B`,
 //!    the trunk lowered onto the floor.
 //!
 //! `D` = [`Cycle::forward_distance_m`] is how far ahead of `A`'s torso edge (toes at the same
-//! place) the edge lands at the end of the turn in `arms_forward`; the last frame is the first
+//! place) the edge lands at the end of the turn in `left_arm_forward`; the last frame is the first
 //! moved by `D` in x, with equal joints (to rounding), so cycles chain. Raise and set down bend
 //! their straight path in (theta3, theta4) where it would leave a joint limit.
 //!
-//! Why the trunk turns while the forearms are in the air: with a forearm flat on the floor, the
+//! Why the trunk turns while a forearm is in the air: with a forearm flat on the floor, the
 //! elbow lies on the circle of radius `l5` about the shoulder at the forearm's height, so a body
 //! at rest has a single floor point per forearm, and forearms put down again without the body
 //! having moved would land where they were. The trunk's tilt sets the shoulder height and with it
-//! that point. On the Nao at the Table 1 elbow distance, every resting pose within the joint
-//! limits has the centre of mass 1.7 to 2.6 cm ahead of the trunk's resting edge, so
-//! `arms_forward`, carried by that edge and the toes alone, is not statically stable: the checks
-//! report it (the minimum stability margin). It is the one part of the cycle that leans on the
-//! robot's dynamics (the trunk tipping forward onto its edge by its own weight, less than 15 deg);
-//! every other segment is carried by toes and forearms or by the trunk and forearms.
+//! that point. Why one arm at a time: on the Nao every resting pose within the joint limits has
+//! the centre of mass 1.7 to 2.6 cm ahead of the trunk's resting edge, so the trunk and the toes
+//! alone do not hold it, and a cycle that lifted both forearms at once (the earlier one) leaned on
+//! them while they were meant to be in the air; in physics the loaded forearms stuck and the
+//! shoulders saturated. With one arm standing, every segment of the cycle is statically stable
+//! and carried by its planned contacts (the checks find every frame so on the Nao).
 //!
 //! # Timing
 //!
@@ -43,15 +50,17 @@
 //! transition is continuous in position and velocity. The stroke is time-warped by the quintic
 //! `s(u) = 10u^3 - 15u^4 + 6u^5` (`t = T s(u)`): the statics are quasi-static, so the warp keeps
 //! the poses and their torques. The cycle duration defaults to `D / target_speed_m_s`; the
-//! segments other than the stroke share what remains (legs forward 20 %, arms forward 25 %,
-//! raise 30 %, set down 25 %, at least `min_segment_s` each). A segment in which a joint would
+//! segments other than the stroke share what remains (each arm forward 12.5 %, legs forward
+//! 20 %, raise 30 %, set down 25 %, at least `min_segment_s` each). A segment in which a joint would
 //! exceed its URDF velocity limit is slowed to the slowest necessary duration, and then one whose
 //! torques with inertia would exceed the effort limits (both reported in [`Cycle::segments`]).
 
+mod arms;
 mod body_state;
 mod contacts;
 mod paths;
 mod planned;
+mod planted_arm;
 mod resting;
 mod torque_timing;
 
@@ -67,16 +76,18 @@ use crate::model::{RobotModel, Workspace};
 use crate::{Error, Result};
 use body_state::BodyState;
 use contacts::{Contacts, contacts, support_point};
-use paths::{Rock, bent, humerus_angle, leg_lift, transition_bend};
+use paths::{Rock, bent, leg_lift, transition_bend};
+use planted_arm::PlantedArm;
 use resting::{RestingChoice, resting_pose};
 use torque_timing::torque_slowdowns;
 
 /// The number of segments of a cycle.
-const SEGMENTS: usize = 5;
+const SEGMENTS: usize = 6;
 
 /// The segment names, in cycle order.
 pub const SEGMENT_NAMES: [&str; SEGMENTS] = [
-    "arms_forward",
+    "right_arm_forward",
+    "left_arm_forward",
     "legs_forward",
     "raise",
     "stroke",
@@ -84,7 +95,10 @@ pub const SEGMENT_NAMES: [&str; SEGMENTS] = [
 ];
 
 /// Shares of the cycle time besides the stroke, per segment (the stroke's entry unused).
-const SHARES: [f64; SEGMENTS] = [0.25, 0.2, 0.3, 0.0, 0.25];
+const SHARES: [f64; SEGMENTS] = [0.125, 0.125, 0.2, 0.3, 0.0, 0.25];
+
+/// The index of the stroke in [`SEGMENT_NAMES`].
+const STROKE: usize = 4;
 
 /// Settings of [`build_cycle`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -242,6 +256,22 @@ struct Plan {
     leg_swing: [[f64; 3]; 3],
     step: f64,
     contacts: Contacts,
+    /// The right arm, standing on its hand tip at `A`'s point while the left moves forward
+    /// (`arms.rs`).
+    planted: PlantedArm,
+    /// The right arm's joints (as [`PlantedArm::joints`]) along the trunk's turn, at
+    /// `arms::PLANTED_STEPS` + 1 even steps of the turn's weight from 0 (`B`'s tilt) to 1 (`A`'s):
+    /// the warm starts.
+    planted_path: Vec<Vec<f64>>,
+
+    /// The right arm's joints in `B`.
+    right_b: Vec<f64>,
+    /// The lift of the right arm's swing in `right_arm_forward`: added to its shoulder pitch as
+    /// `lift * lift_profile(s)` (rad).
+    right_lift: std::cell::Cell<f64>,
+    /// The lift of the left arm's swing in `left_arm_forward`: added to its humerus angle as
+    /// `lift * lift_profile(s)` (rad).
+    left_lift: std::cell::Cell<f64>,
 }
 
 /// How far from the extension's alpha (toward compression) the raise pose may lie (rad, 10 deg).
@@ -297,8 +327,11 @@ fn plan(
     let edge_a = support_point(model, ws, &contacts.trunk_edge);
     let state_a = BodyState::from_closed_chain(model, &planar_a, rest_a[2], 0.0, &q);
     let branch = state_a.leg_branch(model, &planar_a)?;
-    let (planar_b, _) = closed_chain_configuration(model, ws, rest_b, 0.0, &mut q)?;
+    let (planar_b, base_b) = closed_chain_configuration(model, ws, rest_b, 0.0, &mut q)?;
     let start = BodyState::from_closed_chain(model, &planar_b, rest_b[2], 0.0, &q);
+    // Replaced below by the arm standing as in the end of the turn.
+    let planted = PlantedArm::new(model, ws, 1, &base_b, &q);
+    let right_b: Vec<f64> = planted.joints().0.iter().map(|&j| q[j]).collect();
     if start.leg_branch(model, &planar_b)? != branch {
         return Err(Error::Solver {
             what: "the crawl cycle".into(),
@@ -343,7 +376,7 @@ fn plan(
         to,
         settings.lift_clearance_m,
     )?;
-    Ok(Plan {
+    let mut plan = Plan {
         parameterization: *parameterization,
         params: params.to_vec(),
         rest_a,
@@ -362,7 +395,14 @@ fn plan(
         ],
         step,
         contacts,
-    })
+        planted,
+        planted_path: Vec::new(),
+        right_b,
+        right_lift: std::cell::Cell::new(0.0),
+        left_lift: std::cell::Cell::new(0.0),
+    };
+    plan.plant_right_arm(model, ws, settings)?;
+    Ok(plan)
 }
 
 impl Plan {
@@ -371,7 +411,6 @@ impl Plan {
         &self,
         model: &CrawlModel,
         ws: &mut Workspace,
-        settings: &CycleSettings,
         k: usize,
         u: f64,
         q: &mut [f64],
@@ -382,31 +421,10 @@ impl Plan {
     )> {
         let c = &self.contacts;
         let s = smooth(u);
-        let lift = settings.lift_clearance_m * 4.0 * s * (1.0 - s);
-        // The hip angle (thigh against trunk) of B, held while the trunk turns.
-        let hip_angle = self.start.thigh - self.start.trunk;
         match k {
-            0 => {
-                let trunk = self.start.trunk + (self.raised.trunk - self.start.trunk) * s;
-                let (hip, on_hips) = self.rock.hip(&self.start, trunk);
-                let mut state = self.start.blend(&self.raised, 0.0, self.start.toe, 0.0, s);
-                state.trunk = trunk;
-                state.hip = hip;
-                state.thigh = state.trunk + hip_angle;
-                let shoulder = state.shoulder(model);
-                let [z_b, z_a] = self.elbow_heights;
-                let elbow_z = z_b + (z_a - z_b) * s + lift;
-                let l5 = model.geometry.lengths[4];
-                state.alpha = humerus_angle(
-                    (elbow_z - shoulder[1]) / l5,
-                    self.start.alpha + (self.raised.alpha - self.start.alpha) * s,
-                )?;
-                let base = state.configuration(model, ws, self.branch, q)?;
-                let trunk_support = if on_hips { &c.hips } else { &c.trunk_edge };
-                let edge = [trunk_support.clone(), c.toes.clone()].concat();
-                Ok((base, PhaseKind::OpenChain, edge))
-            }
-            1 => {
+            0 => self.right_arm_forward(model, ws, u, q),
+            1 => self.left_arm_forward(model, ws, u, q),
+            2 => {
                 let mut state = self.raised;
                 let [from, to, leg_lift] = self.leg_swing;
                 state.legs = Some(bent(from, to, leg_lift, s));
@@ -414,12 +432,12 @@ impl Plan {
                 let edge = [c.trunk_edge.clone(), c.forearms.clone()].concat();
                 Ok((base, PhaseKind::OpenChain, edge))
             }
-            2 => {
+            3 => {
                 let p = bent(self.rest_a, self.extension, self.bends[0], s);
                 let (_, base) = closed_chain_configuration(model, ws, p, self.step, q)?;
                 Ok((base, PhaseKind::Transition, c.closed_chain()))
             }
-            3 => {
+            4 => {
                 let t = self.parameterization.duration_s() * s;
                 let (p, _) = self.parameterization.evaluate(&self.params, t)?;
                 let (_, base) = closed_chain_configuration(model, ws, p, self.step, q)?;
@@ -477,7 +495,7 @@ fn sample(
         for i in 0..(n + usize::from(last)) {
             let u = i as f64 / n as f64;
             let (base, phase, contacts) =
-                plan.pose(model, ws, settings, k, u, &mut q)
+                plan.pose(model, ws, k, u, &mut q)
                     .map_err(|e| Error::Solver {
                         what: format!(
                             "the crawl cycle's {} segment at {:.0} % of it",
@@ -582,7 +600,7 @@ pub fn build_cycle(
     let rest = cycle - stroke;
     let share = |w: f64| (w * rest).max(settings.min_segment_s);
     let mut durations: [f64; SEGMENTS] = std::array::from_fn(|k| share(SHARES[k]));
-    durations[3] = stroke;
+    durations[STROKE] = stroke;
     let mut slowdown = [1.0; SEGMENTS];
     let mut counts = frame_counts(&durations, settings.rate_hz)?;
     let mut frames = sample(model, &mut ws, &plan, settings, counts)?;

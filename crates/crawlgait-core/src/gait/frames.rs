@@ -38,8 +38,8 @@ pub struct MotionFrame {
     pub base: IsometryMatrix3<f64>,
     /// The phase.
     pub phase: PhaseKind,
-    /// The name of the segment (e.g. "arms_forward", "legs_forward", "raise", "stroke",
-    /// "set_down").
+    /// The name of the segment (e.g. "right_arm_forward", "left_arm_forward", "legs_forward",
+    /// "raise", "stroke", "set_down").
     pub segment: String,
     /// The contacts that carry the robot in this frame.
     pub contacts: Vec<ActiveContact>,

@@ -82,6 +82,9 @@ pub struct CrawlFrames {
     pub trunk_edge: Vec<usize>,
     /// Frames at the centres of trunk-rigid spheres that carry a trunk tilted further.
     pub trunk_spheres: Vec<usize>,
+    /// The point each arm stands on while the other moves forward in the cycle: the profile's
+    /// `hand_tips`, else the forearm's last point.
+    pub hand_tips: [usize; 2],
 }
 
 /// A robot set up for the projected-profile crawl: immutable and shared by all threads.
@@ -494,6 +497,23 @@ fn resolve_frames(robot: &RobotModel, profile: &RobotProfile) -> Result<CrawlFra
         chest: robot.frame_id(&c.chest)?,
         trunk_edge: ids(&c.trunk_edge)?,
         trunk_spheres: ids(&c.trunk_spheres)?,
+        hand_tips: match &c.hand_tips {
+            Some(h) => [robot.frame_id(&h.left)?, robot.frame_id(&h.right)?],
+            None => {
+                let last = |side: &[usize]| side.last().copied();
+                let forearms = [ids(&c.forearms.left)?, ids(&c.forearms.right)?];
+                match (last(&forearms[0]), last(&forearms[1])) {
+                    (Some(l), Some(r)) => [l, r],
+                    _ => {
+                        return Err(Error::invalid_parameter(
+                            "contacts.forearms",
+                            "[]",
+                            "every forearm needs at least one contact frame",
+                        ));
+                    }
+                }
+            }
+        },
     })
 }
 

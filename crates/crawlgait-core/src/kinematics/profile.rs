@@ -130,6 +130,12 @@ pub struct ContactProfile {
     /// when tilted further; the contact is the sphere's radius below. Optional.
     #[serde(default)]
     pub trunk_spheres: Vec<String>,
+    /// A point at the far end of each hand (or forearm) on its axis, the contact
+    /// `forearm_radius_m` below it: what an arm stands on in the crawl cycle while the trunk
+    /// turns above it and the other arm moves forward (the elbow lifts, the forearm pivots about
+    /// it). Optional: without it the forearm's last point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand_tips: Option<Sides<String>>,
 }
 
 /// A named point (a frame) on a link, in the link's frame: what a contact, a trunk support or a
@@ -460,7 +466,8 @@ impl RobotProfile {
         .chain(c.forearms.left.iter())
         .chain(c.forearms.right.iter())
         .chain(c.trunk_edge.iter())
-        .chain(c.trunk_spheres.iter());
+        .chain(c.trunk_spheres.iter())
+        .chain(c.hand_tips.iter().flat_map(|h| [&h.left, &h.right]));
         for frame in frames {
             model.frame_id(frame)?;
         }

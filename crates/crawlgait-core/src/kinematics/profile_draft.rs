@@ -1024,6 +1024,7 @@ impl<'a> Drafter<'a> {
                 chest,
                 trunk_edge,
                 trunk_spheres,
+                hand_tips: None,
             },
             fixed_joints_deg,
             frames: BTreeMap::new(),

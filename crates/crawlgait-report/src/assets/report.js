@@ -138,14 +138,16 @@
   var figures = document.querySelectorAll("figure.plot"), empty = [];
   figures.forEach(function (fig) {
     var svg = fig.querySelector("svg");
-    // Data, not axes: a line of three points or more (axes and ticks have two), or a heat
-    // map's cells; and the drawing laid out with a size.
+    // Data, not axes: a line of three points or more (axes and ticks have two), a heat map's
+    // cells or marked points; and the drawing laid out with a size.
     var lines = svg ? Array.prototype.filter.call(svg.querySelectorAll("polyline"), function (p) {
       return p.points.numberOfItems >= 3;
     }).length : 0;
     var cells = svg ? svg.querySelectorAll("rect").length : 0;
+    // Marked points (a line of one or two points is drawn with its points marked).
+    var marks = svg ? svg.querySelectorAll("circle").length : 0;
     var bb = svg ? svg.getBBox() : { width: 0, height: 0 };
-    if ((lines === 0 && cells < 20) || !(bb.width > 0 && bb.height > 0)) { empty.push(fig.id); }
+    if ((lines === 0 && cells < 20 && marks === 0) || !(bb.width > 0 && bb.height > 0)) { empty.push(fig.id); }
   });
   body.dataset.plots = String(figures.length);
   body.dataset.emptyPlots = empty.join(" ");

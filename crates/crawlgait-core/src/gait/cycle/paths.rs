@@ -117,6 +117,54 @@ pub(super) fn leg_lift(
     Ok(best.map_or([0.0; 3], |b| b.1))
 }
 
+/// The lift added to an arm's joint-space swing, on its shoulder pitch as
+/// `lift * lift_profile(s)` (rad, `s` the quintic of the swing's normalized time `u`): the smallest (0.05 rad steps, either sign) that keeps every
+/// joint within its limits, no shape in the floor and the arm's forearm points and hand tip at
+/// least half of `lift_clearance_m * lift_profile(s)` above the floor; the least bad candidate when none
+/// does.
+/// `pose(ws, q, lift, u)` fills `q` and `ws` with the swing's frame at normalized time `u`.
+pub(super) fn arm_lift(
+    model: &CrawlModel,
+    ws: &mut Workspace,
+    mut pose: impl FnMut(&mut Workspace, &mut [f64], f64, f64) -> Result<()>,
+    side: usize,
+    lift_clearance_m: f64,
+) -> Result<f64> {
+    let mut q = vec![0.0; model.robot.nq()];
+    let points: Vec<usize> = model.frames.forearms[side]
+        .iter()
+        .copied()
+        .chain([model.frames.hand_tips[side]])
+        .collect();
+    let radius = model.geometry.elbow_height;
+    let mut best: Option<(f64, f64)> = None;
+    for k in 0..=24 {
+        let lift = 0.05 * f64::from((k + 1) / 2) * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let mut shortfall: f64 = 0.0;
+        for i in 0..=20 {
+            let u = f64::from(i) / 20.0;
+            let target = 0.5 * lift_clearance_m * super::arms::lift_profile(super::smooth(u));
+            pose(ws, &mut q, lift, u)?;
+            let (low, _) = crate::kinematics::crawl_pose::collision_height_range(&model.robot, ws);
+            let height = points
+                .iter()
+                .map(|&f| frame_placement(&model.robot, ws, f).translation.vector.z - radius)
+                .fold(f64::INFINITY, f64::min);
+            shortfall = shortfall
+                .max(max_limit_excess(model, &q))
+                .max(-low - 1e-6)
+                .max(target - height - 1e-6);
+        }
+        if shortfall <= 0.0 {
+            return Ok(lift);
+        }
+        if best.is_none_or(|b| shortfall < b.0) {
+            best = Some((shortfall, lift));
+        }
+    }
+    Ok(best.map_or(0.0, |b| b.1))
+}
+
 /// The trunk's turn from the set-down pose `B` to the raise pose's tilt, resting on the floor
 /// without slipping: rolling on the hip spheres (when `B` rests on them) until the trunk's edge
 /// touches, then turning about that edge. Sagittal plane, world coordinates, toes at 0.
@@ -179,7 +227,7 @@ impl Rock {
         let (mut hi, mut lo) = (start.trunk, trunk_a);
         if rolled(lo, edge)[1] > 0.0 {
             return Err(Error::Solver {
-                what: "the crawl cycle's arms_forward turn".into(),
+                what: "the crawl cycle's left_arm_forward turn".into(),
                 message: format!(
                     "rolling on the hip spheres from the set-down tilt {:.2} deg to the raise \
                      tilt {:.2} deg, the trunk's edge does not reach the floor",
@@ -232,7 +280,7 @@ pub(super) fn bent(a: [f64; 3], b: [f64; 3], bend: [f64; 3], w: f64) -> [f64; 3]
 pub(super) fn humerus_angle(sine: f64, near: f64) -> Result<f64> {
     if sine.is_nan() || sine.abs() > 1.0 + 1e-9 {
         return Err(Error::Solver {
-            what: "the crawl cycle's arms_forward".into(),
+            what: "the crawl cycle's arm swing".into(),
             message: format!(
                 "the elbow would have to be {sine} humerus lengths above the shoulder"
             ),

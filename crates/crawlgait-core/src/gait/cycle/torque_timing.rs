@@ -20,8 +20,8 @@ const INERTIA_INFEASIBLE_SLOWDOWN: f64 = 1.25;
 /// a segment whose quasi-static torques alone reach the target is left alone: time cannot help.
 /// In a segment whose every frame its planned contacts carry at rest, a frame they cannot carry
 /// with its inertia (the friction cones or the unilateral contacts fail) slows the segment by
-/// [`INERTIA_INFEASIBLE_SLOWDOWN`] a round (a segment they cannot carry at rest, `arms_forward`
-/// on the Nao, is not a matter of time).
+/// [`INERTIA_INFEASIBLE_SLOWDOWN`] a round (a segment they cannot carry at rest is not a matter
+/// of time).
 pub(super) fn torque_slowdowns(
     model: &CrawlModel,
     frames: &[MotionFrame],
