@@ -1,7 +1,9 @@
 //! The rigid-body robot model: built once from a URDF (or the embedded Nao), never changed by
 //! algorithms. Scratch space for algorithms lives in [`Workspace`].
 
+mod inertia;
 pub mod mesh;
+mod mesh_path;
 pub mod nao;
 pub mod robot;
 pub mod urdf;

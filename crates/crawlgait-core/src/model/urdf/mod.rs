@@ -26,14 +26,18 @@
 //! ([`nearest_valid_inertia`]) and a note says by how much it changed.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, SymmetricEigen, Translation3, Unit, Vector3};
+use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, Vector3};
 
-use super::robot::{
-    Body, Collision, Frame, Joint, JointKind, JointLimits, Mimic, RobotModel, Shape,
-};
+use super::robot::{Body, Collision, Frame, Joint, JointKind, JointLimits, Mimic, RobotModel};
 use crate::{Error, Result};
+use collision::describe_shape;
+
+mod collision;
+
+pub use super::inertia::{inertia_box, inertia_problem, nearest_valid_inertia};
+pub use super::mesh_path::resolve_mesh_path;
 
 /// How a URDF is read.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -88,75 +92,6 @@ pub fn from_urdf_file(path: &Path) -> Result<RobotModel> {
 pub fn from_urdf_file_with(path: &Path, options: UrdfOptions) -> Result<RobotModel> {
     let text = crate::io::read_text(path)?;
     from_urdf_str_with(&text, &path.display().to_string(), path.parent(), options)
-}
-
-/// The physically valid inertia tensor nearest to `inertia` in the Frobenius norm: the same
-/// principal axes, with the principal moments projected onto the set that a body of non-negative
-/// density can have (`I_a <= I_b + I_c` for every ordering, which implies `I >= 0`). That set is
-/// the cone `M s, s >= 0` with `M = [[0,1,1],[1,0,1],[1,1,0]]` (`s` the second moments of the mass
-/// along the principal axes), so the projection is the nearest of the seven face projections
-/// with non-negative coefficients.
-pub fn nearest_valid_inertia(inertia: &Matrix3<f64>) -> Matrix3<f64> {
-    let symmetric = (inertia + inertia.transpose()) * 0.5;
-    let eigen = SymmetricEigen::new(symmetric);
-    let lambda = eigen.eigenvalues;
-    let generators = [
-        Vector3::new(0.0, 1.0, 1.0),
-        Vector3::new(1.0, 0.0, 1.0),
-        Vector3::new(1.0, 1.0, 0.0),
-    ];
-    let mut best = Vector3::zeros();
-    let mut best_distance = lambda.norm_squared();
-    for subset in 1u32..8 {
-        let columns: Vec<Vector3<f64>> = (0..3)
-            .filter(|i| subset & (1 << i) != 0)
-            .map(|i| generators[i])
-            .collect();
-        let a = nalgebra::DMatrix::from_fn(3, columns.len(), |r, c| columns[c][r]);
-        let normal = a.transpose() * &a;
-        let rhs = a.transpose() * nalgebra::DVector::from_column_slice(lambda.as_slice());
-        let Some(coefficients) = normal.lu().solve(&rhs) else {
-            continue;
-        };
-        if coefficients.iter().any(|&c| c < 0.0) {
-            continue;
-        }
-        let point = &a * coefficients;
-        let candidate = Vector3::new(point[0], point[1], point[2]);
-        let distance = (candidate - lambda).norm_squared();
-        if distance < best_distance {
-            best_distance = distance;
-            best = candidate;
-        }
-    }
-    let v = eigen.eigenvectors;
-    let repaired = v * Matrix3::from_diagonal(&best) * v.transpose();
-    (repaired + repaired.transpose()) * 0.5
-}
-
-/// Why an inertia tensor is not physically valid, or `None` when it is. Rounding is forgiven:
-/// an eigenvalue or triangle gap is an error only beyond `max(1e-9 x the largest entry, 1e-12
-/// kg m^2)` (1e-12 kg m^2 is a gram at 30 um; files written with 20 digits carry "zero" tensors
-/// with entries of 1e-20).
-pub fn inertia_problem(inertia: &Matrix3<f64>) -> Option<String> {
-    let tolerance = (1e-9 * inertia.abs().max()).max(1e-12);
-    let eigen = SymmetricEigen::new(*inertia).eigenvalues;
-    let mut principal: Vec<f64> = eigen.iter().copied().collect();
-    principal.sort_by(f64::total_cmp);
-    if principal[0] < -tolerance {
-        return Some(format!(
-            "not positive semi-definite (smallest eigenvalue {:e} kg m^2)",
-            principal[0]
-        ));
-    }
-    if principal[0] + principal[1] < principal[2] - tolerance {
-        return Some(format!(
-            "principal moments {:e} {:e} {:e} kg m^2 break the triangle inequality (no physical \
-             body has them)",
-            principal[0], principal[1], principal[2]
-        ));
-    }
-    None
 }
 
 struct Builder<'a> {
@@ -841,218 +776,5 @@ impl Builder<'_> {
             notes: self.notes.take(),
             inertia_problems: invalid_inertia,
         })
-    }
-
-    /// The primitive shapes of one `<collision>`, each with its placement in the collision
-    /// frame: the primitive itself, or the bounding shape of a mesh that was found and read
-    /// (none, with a note, when it was not).
-    fn shape(
-        &self,
-        link: &str,
-        geometry: &urdf_rs::Geometry,
-    ) -> Result<Vec<(IsometryMatrix3<f64>, Shape)>> {
-        use urdf_rs::Geometry as G;
-        let positive = |field: &str, v: f64| -> Result<f64> {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(self.invalid(
-                    "link",
-                    link,
-                    field,
-                    v,
-                    "collision dimensions must be positive and finite",
-                ))
-            }
-        };
-        let at_origin = |shape| Ok(vec![(IsometryMatrix3::identity(), shape)]);
-        match geometry {
-            G::Box { size } => at_origin(Shape::Box {
-                half_extents: [
-                    positive("collision/box/size", size.0[0])? / 2.0,
-                    positive("collision/box/size", size.0[1])? / 2.0,
-                    positive("collision/box/size", size.0[2])? / 2.0,
-                ],
-            }),
-            G::Sphere { radius } => at_origin(Shape::Sphere {
-                radius: positive("collision/sphere/radius", *radius)?,
-            }),
-            G::Cylinder { radius, length } | G::Capsule { radius, length } => {
-                at_origin(Shape::Cylinder {
-                    radius: positive("collision/cylinder/radius", *radius)?,
-                    length: positive("collision/cylinder/length", *length)?,
-                })
-            }
-            G::Mesh { filename, scale } => {
-                let scale = match scale {
-                    Some(s) => self.finite3("link", link, "collision/mesh/scale", &s.0)?,
-                    None => Vector3::new(1.0, 1.0, 1.0),
-                };
-                Ok(self.mesh_shape(link, filename, scale).into_iter().collect())
-            }
-        }
-    }
-
-    /// The bounding primitive of a collision mesh, or `None` with a note saying why not.
-    fn mesh_shape(
-        &self,
-        link: &str,
-        filename: &str,
-        scale: Vector3<f64>,
-    ) -> Option<(IsometryMatrix3<f64>, Shape)> {
-        let note = |what: String| {
-            self.notes.borrow_mut().push(format!(
-                "link '{link}': collision mesh '{filename}' {what}; the link has no collision \
-                 shape from it (give shapes in the profile's [[shapes]], or --shapes-from-inertia)"
-            ));
-            None
-        };
-        let path = match resolve_mesh_path(filename, self.folder) {
-            Ok(path) => path,
-            Err(looked) => {
-                self.meshes_missing
-                    .borrow_mut()
-                    .push((link.to_string(), format!("'{filename}': {looked}")));
-                return None;
-            }
-        };
-        let vertices =
-            match super::mesh::read_mesh_vertices_with(&path, self.options.collada_up_axis) {
-                Ok(v) => v,
-                Err(e) => return note(format!("could not be read: {e}")),
-            };
-        let scaled: Vec<Vector3<f64>> = vertices.iter().map(|v| v.component_mul(&scale)).collect();
-        let Some(fitted) = super::mesh::fit_bounding_shape(&scaled) else {
-            return note("has no finite vertices".to_string());
-        };
-        self.meshes_read.set(self.meshes_read.get() + 1);
-        // A flat or thin mesh gives a degenerate shape: at least a millimetre thick.
-        const THINNEST_M: f64 = 1e-3;
-        Some(match fitted {
-            super::mesh::FittedShape::Box {
-                center,
-                rotation,
-                size,
-            } => (
-                IsometryMatrix3::from_parts(Translation3::from(center), rotation),
-                Shape::Box {
-                    half_extents: [
-                        size.x.max(THINNEST_M) / 2.0,
-                        size.y.max(THINNEST_M) / 2.0,
-                        size.z.max(THINNEST_M) / 2.0,
-                    ],
-                },
-            ),
-            super::mesh::FittedShape::Cylinder {
-                center,
-                rotation,
-                radius,
-                length,
-            } => (
-                IsometryMatrix3::from_parts(Translation3::from(center), rotation),
-                Shape::Cylinder {
-                    radius: radius.max(THINNEST_M / 2.0),
-                    length: length.max(THINNEST_M),
-                },
-            ),
-        })
-    }
-}
-
-/// The box of uniform density with mass `mass` and central inertia `inertia` (link axes) at
-/// `com`, along the tensor's principal axes: edge `a_i = sqrt(6 (I_j + I_k - I_i) / m)`. `None`
-/// for a massless link or a tensor no box has.
-pub fn inertia_box(
-    mass: f64,
-    com: Vector3<f64>,
-    inertia: &Matrix3<f64>,
-) -> Option<(IsometryMatrix3<f64>, Shape)> {
-    if mass.is_nan() || mass <= 0.0 || inertia_problem(inertia).is_some() {
-        return None;
-    }
-    let eigen = SymmetricEigen::new(*inertia);
-    let mut axes = eigen.eigenvectors;
-    if axes.determinant() < 0.0 {
-        axes.set_column(2, &(-axes.column(2)));
-    }
-    let i = eigen.eigenvalues;
-    let edge = |a: usize, b: usize, c: usize| (6.0 * (i[b] + i[c] - i[a]).max(0.0) / mass).sqrt();
-    let half_extents = [
-        edge(0, 1, 2) / 2.0,
-        edge(1, 0, 2) / 2.0,
-        edge(2, 0, 1) / 2.0,
-    ];
-    if half_extents.iter().all(|h| *h <= 0.0) {
-        return None;
-    }
-    let rotation = Rotation3::from_matrix_unchecked(axes);
-    Some((
-        IsometryMatrix3::from_parts(Translation3::from(com), rotation),
-        Shape::Box { half_extents },
-    ))
-}
-
-/// A shape's size in words, for notes.
-fn describe_shape(shape: &Shape) -> String {
-    match shape {
-        Shape::Box { half_extents: h } => format!(
-            "box {:.4} x {:.4} x {:.4} m",
-            2.0 * h[0],
-            2.0 * h[1],
-            2.0 * h[2]
-        ),
-        Shape::Sphere { radius } => format!("sphere of radius {radius:.4} m"),
-        Shape::Cylinder { radius, length } => {
-            format!("cylinder of radius {radius:.4} m, length {length:.4} m")
-        }
-    }
-}
-
-/// Where a URDF mesh reference points: `package://NAME/rest` (also Gazebo's `model://`) in a
-/// folder called NAME among the URDF folder's ancestors, a folder NAME inside one of them, or
-/// NAME inside a `ROS_PACKAGE_PATH` entry; `file://` absolute; anything else relative to the URDF
-/// folder. The error says where it looked.
-pub fn resolve_mesh_path(
-    filename: &str,
-    folder: Option<&Path>,
-) -> std::result::Result<PathBuf, String> {
-    let package = filename
-        .strip_prefix("package://")
-        .or_else(|| filename.strip_prefix("model://"));
-    if let Some(rest) = package {
-        let (name, inner) = rest.split_once('/').unwrap_or((rest, ""));
-        let mut candidates: Vec<PathBuf> = Vec::new();
-        if let Some(folder) = folder {
-            let absolute = std::fs::canonicalize(folder).unwrap_or_else(|_| folder.to_path_buf());
-            for ancestor in absolute.ancestors() {
-                if ancestor.file_name().is_some_and(|n| n == name) {
-                    candidates.push(ancestor.join(inner));
-                }
-                candidates.push(ancestor.join(name).join(inner));
-            }
-        }
-        if let Some(paths) = std::env::var_os("ROS_PACKAGE_PATH") {
-            for entry in std::env::split_paths(&paths) {
-                candidates.push(entry.join(name).join(inner));
-            }
-        }
-        return candidates.into_iter().find(|c| c.is_file()).ok_or_else(|| {
-            format!(
-                "no folder '{name}' among the URDF folder's ancestors, inside them, or in \
-                     ROS_PACKAGE_PATH has it"
-            )
-        });
-    }
-    let path = match filename.strip_prefix("file://") {
-        Some(absolute) => PathBuf::from(absolute),
-        None => match folder {
-            Some(folder) => folder.join(filename),
-            None => PathBuf::from(filename),
-        },
-    };
-    if path.is_file() {
-        Ok(path)
-    } else {
-        Err(format!("looked for {}", path.display()))
     }
 }
