@@ -483,13 +483,27 @@ fn resolve_frames(robot: &RobotModel, profile: &RobotProfile) -> Result<CrawlFra
     let ids = |names: &[String]| -> Result<Vec<usize>> {
         names.iter().map(|n| robot.frame_id(n)).collect()
     };
+    let forearms = [ids(&c.forearms.left)?, ids(&c.forearms.right)?];
+    let hand_tips = match &c.hand_tips {
+        Some(h) => [robot.frame_id(&h.left)?, robot.frame_id(&h.right)?],
+        None => match (forearms[0].last(), forearms[1].last()) {
+            (Some(&l), Some(&r)) => [l, r],
+            _ => {
+                return Err(Error::invalid_parameter(
+                    "contacts.forearms",
+                    "[]",
+                    "every forearm needs at least one contact frame",
+                ));
+            }
+        },
+    };
     Ok(CrawlFrames {
         toe_center: [
             robot.frame_id(&c.toe_center.left)?,
             robot.frame_id(&c.toe_center.right)?,
         ],
         toes: [ids(&c.toes.left)?, ids(&c.toes.right)?],
-        forearms: [ids(&c.forearms.left)?, ids(&c.forearms.right)?],
+        forearms,
         knees: [
             robot.frame_id(&c.knees.left)?,
             robot.frame_id(&c.knees.right)?,
@@ -497,23 +511,7 @@ fn resolve_frames(robot: &RobotModel, profile: &RobotProfile) -> Result<CrawlFra
         chest: robot.frame_id(&c.chest)?,
         trunk_edge: ids(&c.trunk_edge)?,
         trunk_spheres: ids(&c.trunk_spheres)?,
-        hand_tips: match &c.hand_tips {
-            Some(h) => [robot.frame_id(&h.left)?, robot.frame_id(&h.right)?],
-            None => {
-                let last = |side: &[usize]| side.last().copied();
-                let forearms = [ids(&c.forearms.left)?, ids(&c.forearms.right)?];
-                match (last(&forearms[0]), last(&forearms[1])) {
-                    (Some(l), Some(r)) => [l, r],
-                    _ => {
-                        return Err(Error::invalid_parameter(
-                            "contacts.forearms",
-                            "[]",
-                            "every forearm needs at least one contact frame",
-                        ));
-                    }
-                }
-            }
-        },
+        hand_tips,
     })
 }
 
