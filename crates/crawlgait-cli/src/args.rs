@@ -375,6 +375,12 @@ pub struct RunCommand {
     /// limit); the resting poses within it are preferred.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub max_height: Option<f64>,
+    /// The servo stiffness per N m of effort (1/rad) the exported joint targets are made for:
+    /// each motor is sent its planned angle plus its planned torque over this times its effort,
+    /// so that it sags onto the plan (default 20, crawlgait-sim's servo; 0 sends the planned
+    /// angles).
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
+    pub servo_gain: Option<f64>,
     /// Export formats, comma-separated: json, csv, naoqi, ros2, webots (default all).
     #[arg(long, value_name = "F,F")]
     pub formats: Option<String>,

@@ -18,6 +18,8 @@ pub struct ServoSettings {
     /// Proportional gain per N m of effort limit (1/rad). Default 20: a motor saturates at a
     /// tracking error of 0.05 rad (2.9 deg). The Nao's motor boards run a stiff position loop
     /// whose gains are not published; this is a stated assumption, reported with every result.
+    /// The cycle's servo targets are made for the same default
+    /// (`crawlgait_core::gait::servo_targets`).
     pub position_gain_per_effort: f64,
     /// Damping ratio of the PD law on the joint's subtree inertia (default 0.7).
     pub damping_ratio: f64,
@@ -29,7 +31,8 @@ pub struct ServoSettings {
 impl Default for ServoSettings {
     fn default() -> Self {
         Self {
-            position_gain_per_effort: 20.0,
+            position_gain_per_effort:
+                crawlgait_core::gait::servo_targets::DEFAULT_POSITION_GAIN_PER_EFFORT,
             damping_ratio: 0.7,
             armature_kg_m2: 0.0,
         }

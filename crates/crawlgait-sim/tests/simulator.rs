@@ -128,6 +128,52 @@ fn a_held_pendulum_needs_exactly_its_gravity_torque() {
     }
 }
 
+/// The servo targets of `crawlgait_core::gait::servo_targets` (the planned angle plus the
+/// planned torque over the servo stiffness) put the loaded joint on its planned angle: the
+/// pendulum's sag of `tau / k_p` (7.5 mrad at 0.7 rad) shrinks to what the base's settling on
+/// the floor leaves.
+#[test]
+fn a_servo_target_with_the_planned_torque_holds_the_planned_angle() {
+    use crawlgait_core::gait::checks::{CheckSettings, check_motion};
+    use crawlgait_core::gait::frames::{MotionFrame, PhaseKind};
+    use crawlgait_core::gait::servo_targets::servo_targets;
+    let model = pendulum();
+    let settings = SimSettings::default();
+    for planned in [0.7, -0.4] {
+        // The heavy base rests on the floor: the checks carry it on its box's floor points.
+        let frames: Vec<MotionFrame> = (0..2)
+            .map(|i| MotionFrame {
+                time_s: i as f64 * 0.02,
+                q: vec![planned],
+                base: at(0.05),
+                phase: PhaseKind::OpenChain,
+                segment: "hold".into(),
+                contacts: Vec::new(),
+            })
+            .collect();
+        let report = check_motion(&model, &frames, &CheckSettings::default()).unwrap();
+        let gain = settings.servo.position_gain_per_effort;
+        let target = servo_targets(&model, &frames, &report, gain).unwrap()[0][0];
+        let hold = |target: f64| {
+            let mut world = RobotWorld::new(&model, &settings, &[planned], &at(0.05)).unwrap();
+            for _ in 0..3000 {
+                servo_step(&mut world, &[target]);
+            }
+            let mut q = [0.0];
+            world.joint_positions(&mut q);
+            q[0]
+        };
+        let sag = (hold(planned) - planned).abs();
+        let compensated = (hold(target) - planned).abs();
+        assert!(sag > 3e-3, "the plain target sags by {sag} rad");
+        assert!(
+            compensated < 0.01 * sag,
+            "planned {planned} rad: the compensated target {target} rad settles {compensated} rad \
+             from it, the plain one {sag} rad"
+        );
+    }
+}
+
 fn prone_nao_pose(parameters_deg: [f64; 3]) -> (CrawlModel, Vec<f64>, IsometryMatrix3<f64>) {
     let (model, _) = CrawlModel::nao().unwrap();
     let mut ws = model.workspace();

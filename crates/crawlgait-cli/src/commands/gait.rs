@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use crawlgait_core::export::{ExportFormat, JointBounds, Trajectory, export};
 use crawlgait_core::gait::checks::{CheckSettings, MotionReport, check_motion};
 use crawlgait_core::gait::cycle::{Cycle, CycleSettings, build_cycle};
+use crawlgait_core::gait::servo_targets::servo_targets;
 use crawlgait_core::gait::spline::{GaitParameterization, Parameterization};
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::model::RobotModel;
@@ -51,9 +52,15 @@ pub fn checked_cycle(
     }
     let one = build_cycle(model, parameterization, params, settings)
         .context("building the crawl cycle")?;
-    let cycle = one.repeat(cycles).context("repeating the cycle")?;
+    let mut cycle = one.repeat(cycles).context("repeating the cycle")?;
     let report = check_motion(&model.robot, &cycle.frames, &CheckSettings::default())
         .context("checking the motion")?;
+    let gain = settings.servo_gain_per_effort;
+    if gain > 0.0 {
+        let targets = servo_targets(&model.robot, &cycle.frames, &report, gain)
+            .context("making the servo targets")?;
+        cycle.set_servo_targets(targets, gain)?;
+    }
     let trajectory = cycle
         .trajectory(&model.robot)
         .context("sampling the joint trajectory")?;

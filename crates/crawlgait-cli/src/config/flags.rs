@@ -45,6 +45,7 @@ pub const FLAG_KEYS: &[(&str, &str)] = &[
     ("respect-velocity-limits", "cycle.respect_velocity_limits"),
     ("respect-torque-limits", "cycle.respect_torque_limits"),
     ("max-height", "cycle.max_height_m"),
+    ("servo-gain", "cycle.servo_gain_per_effort"),
     ("formats", "export.formats"),
     ("cycles", "export.cycles"),
 ];
@@ -231,6 +232,11 @@ impl RunConfig {
             c.respect_torque_limits
         );
         take!(f.max_height, "cycle.max_height_m", c.max_height_m);
+        take!(
+            f.servo_gain,
+            "cycle.servo_gain_per_effort",
+            c.servo_gain_per_effort
+        );
         if let Some(spec) = &f.formats {
             self.export.formats = spec
                 .split(',')

@@ -116,6 +116,7 @@ fn sample_value(flag: &str) -> &'static str {
         "respect-velocity-limits" => "false",
         "respect-torque-limits" => "false",
         "max-height" => "0.25",
+        "servo-gain" => "10",
         "formats" => "json,csv",
         "cycles" => "2",
         other => panic!("no sample value for --{other}: add one"),

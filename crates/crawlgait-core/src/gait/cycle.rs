@@ -130,6 +130,11 @@ pub struct CycleSettings {
     /// is unchanged). Default 0.22, issue #12's profile limit for the Nao; a robot too tall for
     /// it keeps the choice it had.
     pub max_height_m: f64,
+    /// The servo stiffness per N m of effort (1/rad) the joint targets are made for: each motor
+    /// is sent its planned angle plus its planned torque over `servo_gain_per_effort * effort`,
+    /// so that it sags onto the plan ([`crate::gait::servo_targets`]). Default 20, the servo
+    /// model of `crawlgait-sim`; 0 sends the planned angles.
+    pub servo_gain_per_effort: f64,
 }
 
 impl Default for CycleSettings {
@@ -144,6 +149,7 @@ impl Default for CycleSettings {
             respect_velocity_limits: true,
             respect_torque_limits: true,
             max_height_m: 0.22,
+            servo_gain_per_effort: crate::gait::servo_targets::DEFAULT_POSITION_GAIN_PER_EFFORT,
         }
     }
 }
@@ -171,6 +177,14 @@ impl CycleSettings {
         positive("lift_clearance_m", self.lift_clearance_m)?;
         positive("min_segment_s", self.min_segment_s)?;
         positive("max_height_m", self.max_height_m)?;
+        crate::error::ensure_finite("servo_gain_per_effort", self.servo_gain_per_effort)?;
+        if self.servo_gain_per_effort < 0.0 {
+            return Err(Error::invalid_parameter(
+                "servo_gain_per_effort",
+                self.servo_gain_per_effort,
+                "must be 0 (send the planned angles) or positive",
+            ));
+        }
         Ok(())
     }
 }
@@ -216,6 +230,9 @@ pub struct Cycle {
     pub limit_violations: Vec<(String, String, f64)>,
     /// The lowest point of the collision shapes over the cycle (m; below 0 is in the floor).
     pub lowest_point_m: f64,
+    /// The joint targets sent to the servos instead of the frames' angles, and the servo gain
+    /// per effort they were made for ([`crate::gait::servo_targets`]); `None`: the angles.
+    pub servo_targets: Option<(Vec<Vec<f64>>, f64)>,
 }
 
 fn one() -> f64 {
@@ -697,6 +714,7 @@ pub fn build_cycle(
         cycles: 1,
         limit_violations,
         lowest_point_m: lowest,
+        servo_targets: None,
     })
 }
 
@@ -735,11 +753,34 @@ impl Cycle {
         }
         out.duration_s = self.duration_s * cycles as f64;
         out.cycles = self.cycles * cycles;
+        // Targets are made for the frames they go with (set them on the repeated cycle).
+        out.servo_targets = None;
         Ok(out)
     }
 
-    /// The joint trajectory: every joint of `robot` by name, the frame times, angles and the
-    /// segments as phases. Errors when `robot` is not the model the cycle was built on.
+    /// Sends `targets` (one per frame, every joint, rad) to the servos instead of the frames'
+    /// angles, made for servo gain `gain_per_effort` ([`crate::gait::servo_targets`]).
+    pub fn set_servo_targets(
+        &mut self,
+        targets: Vec<Vec<f64>>,
+        gain_per_effort: f64,
+    ) -> Result<()> {
+        let nq = self.frames.first().map_or(0, |f| f.q.len());
+        if targets.len() != self.frames.len() || targets.iter().any(|t| t.len() != nq) {
+            return Err(Error::Dimension {
+                what: "servo targets against the cycle's frames".into(),
+                expected: self.frames.len(),
+                actual: targets.len(),
+            });
+        }
+        self.servo_targets = Some((targets, gain_per_effort));
+        Ok(())
+    }
+
+    /// The joint trajectory: every joint of `robot` by name, the frame times, the angles the
+    /// servos are sent (the servo targets when set, else the frames' angles; the plan's own in
+    /// `metadata.planned`) and the segments as phases. Errors when `robot` is not the model the
+    /// cycle was built on.
     pub fn trajectory(&self, robot: &RobotModel) -> Result<Trajectory> {
         if let Some(frame) = self.frames.first() {
             if frame.q.len() != robot.nq() {
@@ -756,10 +797,28 @@ impl Cycle {
         metadata.insert("speed_m_s".into(), self.speed_m_s.into());
         metadata.insert("cycles".into(), self.cycles.into());
         metadata.insert("planned".into(), self.planned_metadata(robot));
+        let angles_rad = match &self.servo_targets {
+            Some((targets, gain)) => {
+                let largest = targets
+                    .iter()
+                    .zip(&self.frames)
+                    .flat_map(|(t, f)| t.iter().zip(&f.q).map(|(a, b)| (a - b).abs()))
+                    .fold(0.0, f64::max);
+                metadata.insert(
+                    "servo_targets".into(),
+                    serde_json::json!({
+                        "position_gain_per_effort_per_rad": gain,
+                        "largest_offset_from_plan_rad": largest,
+                    }),
+                );
+                targets.clone()
+            }
+            None => self.frames.iter().map(|f| f.q.clone()).collect(),
+        };
         Ok(Trajectory {
             names: robot.joints().iter().map(|j| j.name.clone()).collect(),
             times_s: self.frames.iter().map(|f| f.time_s).collect(),
-            angles_rad: self.frames.iter().map(|f| f.q.clone()).collect(),
+            angles_rad,
             phases: self
                 .segments
                 .iter()

@@ -6,5 +6,6 @@ pub mod cycle;
 pub mod design;
 pub mod elbow_search;
 pub mod frames;
+pub mod servo_targets;
 pub mod spline;
 pub mod stroke_torque;
