@@ -53,6 +53,14 @@ pub struct SimSettings {
     pub restitution: f64,
     /// The engine's velocity solver iterations per step (rapier's default, 4).
     pub solver_iterations: usize,
+    /// Whether friction also acts while the engine pushes penetrating contacts apart (rapier's
+    /// `friction_in_bias_pass`). Default true. Rapier's own default is false ("no friction
+    /// when applying bias", chosen for tall stacks of boxes in games); with it, this robot's
+    /// toes and forearms crept 17-24 mm forward through every raise while their friction forces
+    /// stayed at a quarter of the cone's (friction 1.0), which Coulomb friction forbids, and the
+    /// robot went 18-25 % further than its plan. A test holds the supports of a slow raise in
+    /// place with it.
+    pub friction_in_position_correction: bool,
     /// The torque limit of every motor is this multiple of its URDF effort (default 1).
     pub effort_scale: f64,
     /// Gravitational acceleration (m/s^2, default 9.81), along -z.
@@ -71,6 +79,7 @@ impl Default for SimSettings {
             friction: 0.7,
             restitution: 0.0,
             solver_iterations: 4,
+            friction_in_position_correction: true,
             effort_scale: 1.0,
             gravity_m_s2: 9.81,
             settle_s: 1.0,

@@ -15,7 +15,8 @@
 //!   shapes already overlap in the neutral pose or in the starting pose (as a robot's
 //!   "adjacent" and "always in collision" pairs are disabled); [`RobotWorld::excluded_pairs`]
 //!   lists them.
-//! * The floor: a half-space z <= 0. Gravity along -z. Sleeping is disabled.
+//! * The floor: a half-space z <= 0. Gravity along -z. Sleeping is disabled. Friction acts in
+//!   the position correction too ([`crate::SimSettings::friction_in_position_correction`]).
 
 use std::collections::{HashMap, HashSet};
 
@@ -108,6 +109,8 @@ impl<'m> RobotWorld<'m> {
         world.gravity = Vector::new(0.0, 0.0, -settings.gravity_m_s2);
         world.integration_parameters.dt = settings.time_step_s;
         world.integration_parameters.num_solver_iterations = settings.solver_iterations;
+        world.integration_parameters.friction_in_bias_pass =
+            settings.friction_in_position_correction;
 
         let floor_body = world.insert_body(RigidBodyBuilder::fixed());
         let floor = world.insert_collider(

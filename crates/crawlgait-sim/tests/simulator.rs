@@ -280,13 +280,11 @@ fn the_same_inputs_give_the_same_bits() {
     assert_eq!(a.2, b.2);
 }
 
-/// `simulate_with_progress` reports each played cycle once, in order, and measures as many.
-#[test]
-fn every_played_cycle_is_reported_once() {
+/// The Nao's crawl cycle of the best nominal stroke (-2.5, -30 deg) as a motion to play.
+fn nominal_cycle_motion() -> (CrawlModel, crawlgait_sim::Motion) {
     use crawlgait_core::gait::cycle::{CycleSettings, build_cycle};
     use crawlgait_core::gait::spline::{GaitParameterization, Parameterization, Seed12};
     use crawlgait_core::units::deg_to_rad;
-    use std::sync::atomic::{AtomicUsize, Ordering};
     let (model, _) = CrawlModel::nao().unwrap();
     let p = GaitParameterization::Seed12(Seed12 {
         alpha_start_rad: deg_to_rad(-45.0),
@@ -297,6 +295,14 @@ fn every_played_cycle_is_reported_once() {
     let cycle = build_cycle(&model, &p, &params, &CycleSettings::default()).unwrap();
     let trajectory = cycle.trajectory(&model.robot).unwrap();
     let motion = crawlgait_sim::Motion::from_trajectory(&trajectory, &model.robot, "test").unwrap();
+    (model, motion)
+}
+
+/// `simulate_with_progress` reports each played cycle once, in order, and measures as many.
+#[test]
+fn every_played_cycle_is_reported_once() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let (model, motion) = nominal_cycle_motion();
     let done = AtomicUsize::new(0);
     let report = crawlgait_sim::simulate_with_progress(
         &model.robot,
@@ -312,4 +318,48 @@ fn every_played_cycle_is_reported_once() {
     assert_eq!(done.load(Ordering::Relaxed), 2);
     assert_eq!(report.cycles, 2);
     assert_eq!(report.summary.forward_each_cycle_m.len(), 2);
+}
+
+/// Supports whose friction forces stay inside their cones do not creep: through the raise of a
+/// crawl cycle (toes and forearms planned still, the body pushed up off them) the toes hold
+/// within a few millimetres at friction 1.0. With the engine's own default (no friction while
+/// it pushes penetrating contacts apart, `friction_in_position_correction = false`) the same
+/// toes creep forward by more than a centimetre in every raise, with friction forces at about a
+/// quarter of the cone's.
+#[test]
+fn supports_inside_their_friction_cones_hold_through_the_raise() {
+    let (model, motion) = nominal_cycle_motion();
+    let toe_slip = |settings: &SimSettings| {
+        let report = crawlgait_sim::simulate(
+            &model.robot,
+            &motion,
+            2,
+            settings,
+            &crawlgait_sim::Conditions::default(),
+        )
+        .unwrap();
+        let raise = report.segments.iter().find(|s| s.name == "raise").unwrap();
+        let toes: Vec<f64> = raise
+            .slip
+            .iter()
+            .filter(|s| s.frame.contains("toe"))
+            .map(|s| s.mean_slip_m)
+            .collect();
+        assert_eq!(toes.len(), 4, "the four toe points support the raise");
+        toes.iter().fold(0.0f64, |m, s| m.max(*s))
+    };
+    let settings = SimSettings {
+        friction: 1.0,
+        ..SimSettings::default()
+    };
+    let held = toe_slip(&settings);
+    assert!(held < 0.003, "the toes slid {held} m in the raise");
+    let engine_default = toe_slip(&SimSettings {
+        friction_in_position_correction: false,
+        ..settings
+    });
+    assert!(
+        engine_default > 0.01,
+        "without friction in the position correction the toes crept only {engine_default} m"
+    );
 }
