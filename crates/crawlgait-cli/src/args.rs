@@ -84,6 +84,10 @@ pub struct PhysicsArgs {
     /// Engine time step in seconds (default 0.001).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub time_step: Option<f64>,
+    /// The engine's servo stiffness per N m of effort (1/rad, default 20): to play a motion
+    /// on servos stiffer or softer than its targets were made for (`--servo-gain`).
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
+    pub engine_servo_gain: Option<f64>,
 }
 
 /// `crawlgait simulate`.

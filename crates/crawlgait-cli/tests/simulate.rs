@@ -119,6 +119,8 @@ fn simulate_plays_a_motion_and_writes_what_it_measured() {
         "1",
         "--friction",
         "0.7",
+        "--engine-servo-gain",
+        "30",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -133,6 +135,8 @@ fn simulate_plays_a_motion_and_writes_what_it_measured() {
     assert_eq!(sim["format"], "crawlgait-simulation");
     let r = &sim["runs"][0];
     assert_eq!(r["cycles"], 1);
+    assert_eq!(r["settings"]["servo"]["position_gain_per_effort"], 30.0);
+    assert_eq!(r["settings"]["friction_in_position_correction"], true);
     // Held still lying face down: no fall, no progress, the body low.
     assert_eq!(r["summary"]["fell"], false);
     let forward = r["summary"]["forward_per_cycle_m"].as_f64().unwrap();
@@ -226,6 +230,10 @@ fn a_bad_motion_file_is_refused_naming_file_field_and_value() {
     fails_naming(
         &["simulate", "--motion", &s(&good), "--cycles", "0"],
         &["--cycles"],
+    );
+    fails_naming(
+        &["simulate", "--motion", &s(&good), "--engine-servo-gain=-5"],
+        &["--engine-servo-gain", "position_gain_per_effort", "-5"],
     );
     fails_naming(
         &["simulate", "--motion", &s(&dir.join("none.json"))],

@@ -27,6 +27,9 @@ pub fn physics_settings(
     if let Some(dt) = args.time_step {
         base.time_step_s = dt;
     }
+    if let Some(g) = args.engine_servo_gain {
+        base.servo.position_gain_per_effort = g;
+    }
     let frictions = match frictions {
         None => DEFAULT_FRICTIONS.to_vec(),
         Some(text) => text
@@ -50,8 +53,9 @@ pub fn physics_settings(
         .map(|mu| {
             let mut s = base.clone();
             s.friction = mu;
-            s.validate()
-                .with_context(|| format!("--friction {mu} / --effort-scale / --time-step"))?;
+            s.validate().with_context(|| {
+                format!("--friction {mu} / --effort-scale / --time-step / --engine-servo-gain")
+            })?;
             Ok(s)
         })
         .collect::<Result<Vec<_>>>()?;

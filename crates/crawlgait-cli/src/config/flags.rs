@@ -65,6 +65,7 @@ pub const FLAGS_WITHOUT_KEY: &[&str] = &[
     "sim-friction",
     "effort-scale",
     "time-step",
+    "engine-servo-gain",
     "no-report",
 ];
 
