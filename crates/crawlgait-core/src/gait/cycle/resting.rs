@@ -240,7 +240,9 @@ fn resting_poses_at(eval: &mut Evaluator<'_>, alpha: f64, out: &mut Vec<RestingP
             };
             if let Some((t_prev, z_prev)) = previous {
                 if (z_prev > 0.0) != (trunk > 0.0) {
-                    if let Some(pose) = refine(eval, theta4, alpha, t_prev, z_prev, theta3) {
+                    if let Some(pose) =
+                        refine(eval, theta4, alpha, (t_prev, z_prev), (theta3, trunk))
+                    {
                         out.push(pose);
                     }
                 }
@@ -250,31 +252,16 @@ fn resting_poses_at(eval: &mut Evaluator<'_>, alpha: f64, out: &mut Vec<RestingP
     }
 }
 
-/// Bisection on theta3 in `[a, b]` for the trunk's lowest point on the floor; the pose if it is
-/// within the limits and the other shapes clear the floor.
+/// The resting pose at the crossing of the trunk's lowest point with the floor between two scan
+/// points ([`refine_root`]), if it is within the limits and the other shapes clear the floor.
 fn refine(
     eval: &mut Evaluator<'_>,
     theta4: f64,
     alpha: f64,
-    mut a: f64,
-    z_a: f64,
-    mut b: f64,
+    lower: (f64, f64),
+    upper: (f64, f64),
 ) -> Option<RestingPose> {
-    let sign_a = z_a > 0.0;
-    for _ in 0..60 {
-        let m = 0.5 * (a + b);
-        let trunk = eval.trunk_height([m, theta4, alpha])?;
-        if (trunk > 0.0) == sign_a {
-            a = m;
-        } else {
-            b = m;
-        }
-        if (b - a).abs() < 1e-13 {
-            break;
-        }
-    }
-    // The end whose trunk point is on or just above the floor.
-    let theta3 = if sign_a { a } else { b };
+    let theta3 = refine_root(eval, theta4, alpha, lower, upper)?;
     let h = eval.heights([theta3, theta4, alpha])?;
     let support = h
         .supports
@@ -289,6 +276,57 @@ fn refine(
         contact_x_m: h.supports[support].1,
         highest_m: h.highest,
     })
+}
+
+/// The theta3 in `[a, b]` (`(theta3, trunk height)` at each end, heights of opposite signs) where
+/// the trunk's lowest point is on the floor: the end of the final bracket on the side above it.
+/// The Illinois variant of regula falsi keeps the bracket and converges superlinearly: a few
+/// evaluations where a bisection to the same 1e-13 rad took 45 (it cost a seventh of
+/// `crawlgait run`'s CPU time).
+fn refine_root(
+    eval: &mut Evaluator<'_>,
+    theta4: f64,
+    alpha: f64,
+    (mut a, mut z_a): (f64, f64),
+    (mut b, mut z_b): (f64, f64),
+) -> Option<f64> {
+    let sign_a = z_a > 0.0;
+    // Which end moved last (-1 a, +1 b): when the same end is kept twice, its value is halved.
+    let mut side = 0;
+    for _ in 0..100 {
+        if (b - a).abs() < 1e-13 {
+            break;
+        }
+        let secant = (a * z_b - b * z_a) / (z_b - z_a);
+        // Stay strictly inside the bracket (rounding, or a flat function).
+        let m = if secant.is_finite() && (secant - a) * (secant - b) < 0.0 {
+            secant
+        } else {
+            0.5 * (a + b)
+        };
+        let z_m = eval.trunk_height([m, theta4, alpha])?;
+        if (z_m > 0.0) == sign_a {
+            a = m;
+            z_a = z_m;
+            if side == -1 {
+                z_b *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = m;
+            z_b = z_m;
+            if side == 1 {
+                z_a *= 0.5;
+            }
+            side = 1;
+        }
+        // Just above the floor to a picometre: that end is the one kept below.
+        if z_m > 0.0 && z_m < 1e-12 {
+            break;
+        }
+    }
+    // The end whose trunk point is on or just above the floor.
+    Some(if sign_a { a } else { b })
 }
 
 /// Which resting pose [`resting_pose`] keeps.
@@ -425,6 +463,66 @@ mod tests {
             solved > 100 && unsolved > 10,
             "{solved} solved, {unsolved} not"
         );
+    }
+
+    /// The root finder of [`refine`] lands where a bisection of the same bracket to 1e-13 rad
+    /// does, on every crossing of a scan over theta4 at two alphas, with the trunk on the floor
+    /// or a picometre above it.
+    #[test]
+    fn refine_finds_the_bisections_crossing() {
+        let (model, _) = CrawlModel::nao().unwrap();
+        let trunk_bodies = trunk_bodies(&model);
+        let mut eval = Evaluator {
+            model: &model,
+            ws: model.workspace(),
+            q: vec![0.0; model.robot.nq()],
+            trunk_joints: trunk_chain(&model, &trunk_bodies),
+            trunk_bodies,
+            contact_bodies: contact_bodies(&model),
+            supports: edge_and_hip_supports(&model),
+            moving: model.moving_joints(),
+        };
+        let mut crossings = 0;
+        for alpha_deg in [-50.0, -80.0] {
+            let alpha = deg_to_rad(alpha_deg);
+            for i4 in 0..=34 {
+                let theta4 = deg_to_rad(-45.0 + 2.5 * f64::from(i4));
+                let mut previous: Option<(f64, f64)> = None;
+                for i3 in 0..=48 {
+                    let theta3 = deg_to_rad(-30.0 + 2.5 * f64::from(i3));
+                    let Some(z) = eval.trunk_height([theta3, theta4, alpha]) else {
+                        previous = None;
+                        continue;
+                    };
+                    if let Some((t, z_t)) = previous.filter(|&(_, z_t)| (z_t > 0.0) != (z > 0.0)) {
+                        let (mut a, mut b) = (t, theta3);
+                        let positive_a = z_t > 0.0;
+                        while (b - a).abs() >= 1e-13 {
+                            let m = 0.5 * (a + b);
+                            if (eval.trunk_height([m, theta4, alpha]).unwrap() > 0.0) == positive_a
+                            {
+                                a = m;
+                            } else {
+                                b = m;
+                            }
+                        }
+                        let bisected = if positive_a { a } else { b };
+                        // The root only; whether the pose is admissible is another matter.
+                        let found = refine_root(&mut eval, theta4, alpha, (t, z_t), (theta3, z));
+                        let found = found.expect("the bracket holds a crossing");
+                        let z_found = eval.trunk_height([found, theta4, alpha]).unwrap();
+                        assert!((found - bisected).abs() < 1e-9, "{found} vs {bisected}");
+                        assert!(
+                            (0.0..1e-9).contains(&z_found) || (found - bisected).abs() < 1e-12,
+                            "{z_found}"
+                        );
+                        crossings += 1;
+                    }
+                    previous = Some((theta3, z));
+                }
+            }
+        }
+        assert!(crossings > 20, "{crossings} crossings");
     }
 
     /// A resting pose found on the embedded Nao: the trunk's lowest point and its support on the
