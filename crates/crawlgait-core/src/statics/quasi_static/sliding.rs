@@ -92,7 +92,10 @@ pub(crate) fn solve_working_set(
     problem.fill(contacts, mu, scratch);
     let mut set = WarmStart::new();
     match start.filter(|w| w.fits(n)) {
-        Some(warm) => set.clone_from(warm),
+        Some(warm) => {
+            set.clone_from(warm);
+            set.extrapolate();
+        }
         None => {
             set.set_all_free(n);
             let f0: Vec<f64> = scratch.forces.as_slice().to_vec();
@@ -122,7 +125,7 @@ pub(crate) fn solve_working_set(
     *solves += run_solves;
     if let Some(record) = record {
         match outcome {
-            Some(_) => *record = set,
+            Some(_) => record.advance(set),
             None => record.clear(),
         }
     }
@@ -140,6 +143,9 @@ pub struct WarmStart {
     states: Vec<State>,
     directions: Vec<Vector3<f64>>,
     slip: Vec<f64>,
+    /// The slip directions of the pose before, when it had the same states (else empty): the
+    /// next start extrapolates the directions linearly along the row.
+    previous_directions: Vec<Vector3<f64>>,
 }
 
 impl WarmStart {
@@ -154,6 +160,36 @@ impl WarmStart {
         self.states.clear();
         self.directions.clear();
         self.slip.clear();
+        self.previous_directions.clear();
+    }
+
+    /// This pose's certified working set replaces the held one, which becomes the history for
+    /// the extrapolation if the states agree.
+    fn advance(&mut self, mut next: WarmStart) {
+        next.previous_directions.clear();
+        if self.fits(next.states.len()) && self.states == next.states {
+            std::mem::swap(&mut next.previous_directions, &mut self.directions);
+        }
+        *self = next;
+    }
+
+    /// Each sliding contact's direction extrapolated linearly from the last two poses
+    /// (`2 d - d_previous`, normalised), when both had the same working set.
+    fn extrapolate(&mut self) {
+        if self.previous_directions.len() != self.directions.len() {
+            return;
+        }
+        for (c, state) in self.states.iter().enumerate() {
+            if *state != State::Sliding {
+                continue;
+            }
+            let d = 2.0 * self.directions[c] - self.previous_directions[c];
+            let size = d.norm();
+            if size > 0.5 && size.is_finite() {
+                self.directions[c] = d / size;
+            }
+        }
+        self.previous_directions.clear();
     }
 
     /// Every one of `n` contacts free (the closed form's answer).
@@ -164,6 +200,7 @@ impl WarmStart {
         self.directions.resize(n, Vector3::zeros());
         self.slip.clear();
         self.slip.resize(n, 1.0);
+        self.previous_directions.clear();
     }
 
     /// Whether it holds a working set of `n` contacts.
@@ -188,6 +225,7 @@ fn iterate(
         states,
         directions,
         slip,
+        ..
     } = set;
     let n = contacts.len();
     let mu = problem.mu;
@@ -476,6 +514,34 @@ fn primal_feasible(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A start extrapolates each sliding contact's direction from the last two certified poses
+    /// when their working sets agree, and not across a change of state.
+    #[test]
+    fn the_start_extrapolates_directions_of_an_unchanged_working_set() {
+        let at = |angle: f64| Vector3::new(angle.cos(), angle.sin(), 0.0);
+        let pose = |states: Vec<State>, angle: f64| WarmStart {
+            directions: vec![at(angle); states.len()],
+            slip: vec![1.0; states.len()],
+            states,
+            previous_directions: Vec::new(),
+        };
+        let sliding = vec![State::Sliding, State::Free];
+        let mut warm = WarmStart::new();
+        warm.advance(pose(sliding.clone(), 0.1));
+        warm.advance(pose(sliding.clone(), 0.2));
+        let mut start = warm.clone();
+        start.extrapolate();
+        let expected = (2.0 * at(0.2) - at(0.1)).normalize();
+        assert!((start.directions[0] - expected).norm() < 1e-15);
+        // The free contact keeps its (unused) direction.
+        assert_eq!(start.directions[1], at(0.2));
+        // A state change in between: no history, the start is the last pose's set.
+        warm.advance(pose(vec![State::Sliding, State::Dropped], 0.3));
+        let mut start = warm.clone();
+        start.extrapolate();
+        assert_eq!(start.directions[0], at(0.3));
+    }
 
     /// The expanded objective's rounding bound holds against the residual form
     /// `||c - B f||^2 + eps ||f||^2` (no cancellation), where the optimum's objective is a tiny
