@@ -24,6 +24,7 @@ use crawlgait_core::statics::quasi_static::StaticsSettings;
 use crawlgait_core::statics::table::TorqueTable;
 use serde_json::{Value, json};
 
+use super::gait::CheckedCycle;
 use super::optimize::Outcome;
 use super::setup;
 
@@ -82,6 +83,10 @@ pub struct Design {
     pub outcome: Outcome,
     /// Seconds spent building the table.
     pub table_s: f64,
+    /// Its gait's cycle, one cycle built and checked with the run's cycle settings (`None` when
+    /// it cannot be built: the reason is in the search's record), so that `run` need not build
+    /// it again.
+    pub checked: Option<CheckedCycle>,
 }
 
 /// The search's outcome: the chosen distance's design, the default's, and the record.
@@ -139,14 +144,29 @@ fn cycle_failures(
     cost: &CostModel,
     outcome: &Outcome,
 ) -> CycleFailures {
-    let checked = super::gait::checked_cycle(
+    failures_of(&one_cycle(inputs, model, cost, outcome))
+}
+
+/// The design's gait's cycle (one cycle), built and checked, or why it cannot be.
+fn one_cycle(
+    inputs: &Inputs<'_>,
+    model: &CrawlModel,
+    cost: &CostModel,
+    outcome: &Outcome,
+) -> std::result::Result<CheckedCycle, String> {
+    super::gait::checked_cycle(
         model,
         &cost.parameterization,
         &outcome.optimized.result.x,
         inputs.cycle,
         1,
     )
-    .map_err(|e| format!("{e:#}"))?;
+    .map_err(|e| format!("{e:#}"))
+}
+
+/// See [`cycle_failures`].
+fn failures_of(checked: &std::result::Result<CheckedCycle, String>) -> CycleFailures {
+    let checked = checked.as_ref().map_err(Clone::clone)?;
     let mut kinds = std::collections::BTreeMap::new();
     for v in checked
         .report
@@ -198,8 +218,8 @@ fn table_for(inputs: &Inputs<'_>, model: &CrawlModel) -> Result<(TorqueTable, f6
 
 /// The forward distance per cycle (m), speed (m/s) and failed checks of a design's optimized
 /// gait's cycle, or the reason it cannot be built.
-fn cycle_figures(inputs: &Inputs<'_>, d: &Design) -> Value {
-    match cycle_failures(inputs, &d.model, &d.cost, &d.outcome) {
+fn cycle_figures(failures: &CycleFailures) -> Value {
+    match failures {
         Ok(r) => json!({
             "forward_per_cycle_m": r.forward_per_cycle_m,
             "cycle_duration_s": r.duration_s,
@@ -212,7 +232,7 @@ fn cycle_figures(inputs: &Inputs<'_>, d: &Design) -> Value {
     }
 }
 
-fn design_json(inputs: &Inputs<'_>, d: &Design) -> Value {
+fn design_json(d: &Design, failures: &CycleFailures) -> Value {
     let b = &d.outcome.optimized.cost;
     let mut v = json!({
         "elbow_distance_m": d.model.chain.elbow_distance,
@@ -222,7 +242,7 @@ fn design_json(inputs: &Inputs<'_>, d: &Design) -> Value {
         "feasible": b.violation_measure <= 0.0,
         "best_nominal_torque_cost_n2m2s": d.outcome.best_nominal.cost.torque_cost,
     });
-    if let (Value::Object(m), Value::Object(c)) = (&mut v, cycle_figures(inputs, d)) {
+    if let (Value::Object(m), Value::Object(c)) = (&mut v, cycle_figures(failures)) {
         m.extend(c);
     }
     v
@@ -304,23 +324,29 @@ pub fn search(inputs: &Inputs<'_>) -> Result<Searched> {
     let (model, table, cost, table_s) = found.best_payload;
     let outcome = (inputs.design)(&cost, inputs.max_evaluations)
         .context("optimizing the gait at the chosen d_e")?;
+    let checked = one_cycle(inputs, &model, &cost, &outcome);
+    let chosen_failures = failures_of(&checked);
     let chosen = Design {
         model,
         table,
         cost,
         outcome,
         table_s,
+        checked: checked.ok(),
     };
     let (default_table, default_table_s) = table_for(inputs, inputs.model)?;
     let default_cost = (inputs.cost)(inputs.model, &default_table)?;
     let default_outcome = (inputs.design)(&default_cost, inputs.max_evaluations)
         .context("optimizing the gait at the default d_e")?;
+    let checked = one_cycle(inputs, inputs.model, &default_cost, &default_outcome);
+    let default_failures = failures_of(&checked);
     let default = Design {
         model: inputs.model.clone(),
         table: default_table,
         cost: default_cost,
         outcome: default_outcome,
         table_s: default_table_s,
+        checked: checked.ok(),
     };
     let elapsed = started.elapsed().as_secs_f64();
     let timing = |d: f64| {
@@ -364,8 +390,8 @@ pub fn search(inputs: &Inputs<'_>) -> Result<Searched> {
             })
         })
         .collect();
-    let chosen_json = design_json(inputs, &chosen);
-    let default_json = design_json(inputs, &default);
+    let chosen_json = design_json(&chosen, &chosen_failures);
+    let default_json = design_json(&default, &default_failures);
     let json = json!({
         "chosen_elbow_distance_m": chosen.model.chain.elbow_distance,
         "default_elbow_distance_m": inputs.model.chain.elbow_distance,

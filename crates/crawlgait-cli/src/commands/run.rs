@@ -122,40 +122,42 @@ pub fn run(args: &RunCommand) -> Result<()> {
     };
     // With the distance searched: the chosen model, and the default distance's design (the
     // reference the physics check plays beside it).
-    let (searched_model, reference_design, table, cost, outcome, search_record) = if search {
-        let cost_of =
-            |m: &CrawlModel, t: &TorqueTable| setup::cost_model_from(m, t, &settings.cost);
-        let inputs = elbow_search::Inputs {
-            model: &loaded.model,
-            interval: elbow_search::search_interval(&loaded.model, &grid)?,
-            grid: &grid,
-            statics: &statics,
-            cycle: &settings.cycle,
-            max_evaluations: settings.optimizer.max_evaluations,
-            cost: &cost_of,
-            design: &design_with,
-            quiet: false,
+    let (searched_model, mut reference_design, table, cost, outcome, search_record, searched_cycle) =
+        if search {
+            let cost_of =
+                |m: &CrawlModel, t: &TorqueTable| setup::cost_model_from(m, t, &settings.cost);
+            let inputs = elbow_search::Inputs {
+                model: &loaded.model,
+                interval: elbow_search::search_interval(&loaded.model, &grid)?,
+                grid: &grid,
+                statics: &statics,
+                cycle: &settings.cycle,
+                max_evaluations: settings.optimizer.max_evaluations,
+                cost: &cost_of,
+                design: &design_with,
+                quiet: false,
+            };
+            let elbow_search::Searched {
+                chosen,
+                default,
+                json,
+                text,
+            } = elbow_search::search(&inputs)?;
+            (
+                Some(chosen.model),
+                Some(default),
+                chosen.table,
+                chosen.cost,
+                chosen.outcome,
+                Some((json, text)),
+                chosen.checked,
+            )
+        } else {
+            let table = setup::build_table_with(&loaded.model, &grid, &statics, false)?;
+            let cost = setup::cost_model_from(&loaded.model, &table, &settings.cost)?;
+            let outcome = design_with(&cost, settings.optimizer.max_evaluations)?;
+            (None, None, table, cost, outcome, None, None)
         };
-        let elbow_search::Searched {
-            chosen,
-            default,
-            json,
-            text,
-        } = elbow_search::search(&inputs)?;
-        (
-            Some(chosen.model),
-            Some(default),
-            chosen.table,
-            chosen.cost,
-            chosen.outcome,
-            Some((json, text)),
-        )
-    } else {
-        let table = setup::build_table_with(&loaded.model, &grid, &statics, false)?;
-        let cost = setup::cost_model_from(&loaded.model, &table, &settings.cost)?;
-        let outcome = design_with(&cost, settings.optimizer.max_evaluations)?;
-        (None, None, table, cost, outcome, None)
-    };
     let model = searched_model.as_ref().unwrap_or(&loaded.model);
     let table_time = table_started.elapsed();
     super::table::write(&table, &dir.join("torque-table.csv"))?;
@@ -207,30 +209,39 @@ pub fn run(args: &RunCommand) -> Result<()> {
         model.chain.elbow_distance,
         gait_path.display()
     );
-    let checked = super::gait::checked_cycle(
-        model,
-        &cost.parameterization,
-        &outcome.optimized.result.x,
-        &settings.cycle,
-        settings.export.cycles,
-    )?;
+    // The search built and checked the chosen gait's cycle with these settings already.
+    let checked = match searched_cycle.filter(|_| settings.export.cycles == 1) {
+        Some(checked) => checked,
+        None => super::gait::checked_cycle(
+            model,
+            &cost.parameterization,
+            &outcome.optimized.result.x,
+            &settings.cycle,
+            settings.export.cycles,
+        )?,
+    };
     print!("{}", super::gait::summary(&checked));
     // With the distance searched: the default distance's cycle, the reference the physics check
     // compares the chosen one with.
-    let reference = match &reference_design {
-        Some(d) if !args.no_simulate => Some((
-            d,
-            super::gait::checked_cycle(
-                &d.model,
-                &d.cost.parameterization,
-                &d.outcome.optimized.result.x,
-                &settings.cycle,
-                settings.export.cycles,
-            )
-            .context("the default elbow distance's cycle")?,
-        )),
+    let reference_checked = match reference_design.as_mut() {
+        Some(d) if !args.no_simulate => {
+            match d.checked.take().filter(|_| settings.export.cycles == 1) {
+                Some(checked) => Some(checked),
+                None => Some(
+                    super::gait::checked_cycle(
+                        &d.model,
+                        &d.cost.parameterization,
+                        &d.outcome.optimized.result.x,
+                        &settings.cycle,
+                        settings.export.cycles,
+                    )
+                    .context("the default elbow distance's cycle")?,
+                ),
+            }
+        }
         _ => None,
     };
+    let reference = reference_design.as_ref().zip(reference_checked);
     let written = super::gait::write_exports(&model.robot, &checked, &dir, &settings.formats()?)?;
     println!("  exports in {}: {}", dir.display(), written.join(", "));
     let refused = written.iter().filter(|w| w.contains(" REFUSED: ")).count();
