@@ -230,8 +230,11 @@ impl GridInterpolator {
         }
         for (i, chunk) in values.chunks_exact(channels).enumerate() {
             if ok[i] {
+                // Formatted only for the error: this runs for every value of every table.
                 for (value, name) in chunk.iter().zip(&channel_names) {
-                    crate::error::ensure_finite(&format!("grid point {i} {name}"), *value)?;
+                    if !value.is_finite() {
+                        crate::error::ensure_finite(&format!("grid point {i} {name}"), *value)?;
+                    }
                 }
             }
         }
