@@ -19,6 +19,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use super::{PoseRecord, PoseStatus, TorqueTable};
 use crate::statics::grid::{AXIS_NAMES, Grid3, GridAxis, infer_axis};
 use crate::units::{deg_to_rad, rad_to_deg};
@@ -32,16 +34,26 @@ pub const KEY_TOLERANCE_RAD: f64 = 1e-7;
 /// Formats a number in shortest round-trip form: `nan`, `inf`, `-inf`, plain decimals for
 /// moderate magnitudes and exponent form for very small or large ones.
 pub fn format_number(x: f64) -> String {
+    let mut out = String::new();
+    push_number(&mut out, x);
+    out
+}
+
+/// [`format_number`] appended to `out` (no allocation of its own).
+fn push_number(out: &mut String, x: f64) {
     if x.is_nan() {
-        "nan".to_string()
+        out.push_str("nan");
     } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.to_string()
+        out.push_str(if x > 0.0 { "inf" } else { "-inf" });
     } else if x != 0.0 && (x.abs() < 1e-5 || x.abs() >= 1e16) {
-        format!("{x:e}")
+        let _ = write!(out, "{x:e}");
     } else {
-        format!("{x}")
+        let _ = write!(out, "{x}");
     }
 }
+
+/// Poses per piece of text formatted on one thread by [`TorqueTable::to_csv`].
+const CSV_CHUNK_POSES: usize = 256;
 
 impl TorqueTable {
     /// The header line of [`TorqueTable::to_csv`] (no line break).
@@ -73,21 +85,45 @@ impl TorqueTable {
         }
         out.push_str(&self.csv_header());
         out.push('\n');
-        for (index, pose) in self.poses.iter().enumerate() {
-            for key in self.grid.point(index) {
-                let _ = write!(out, "{:.9},", rad_to_deg(key));
-            }
-            out.push_str(pose.status.as_str());
-            let forces = pose.contact_forces_n.iter().flatten();
-            for &value in pose.torques_nm.iter().chain(&pose.angles_rad).chain(forces) {
-                out.push(',');
-                out.push_str(&format_number(value));
-            }
-            out.push(',');
-            out.push_str(&pose.limit_violations.join(";"));
-            out.push('\n');
+        // Formatting the shortest round-trip decimals is most of the cost (0.3 s of CPU for
+        // Table 1's 9,975 rows): chunks of rows in parallel, joined in order (the same text).
+        let chunks: Vec<String> = self
+            .poses
+            .par_chunks(CSV_CHUNK_POSES)
+            .enumerate()
+            .map(|(chunk, poses)| {
+                let mut text = String::with_capacity(1200 * poses.len());
+                for (offset, pose) in poses.iter().enumerate() {
+                    self.push_csv_row(&mut text, chunk * CSV_CHUNK_POSES + offset, pose);
+                }
+                text
+            })
+            .collect();
+        for chunk in &chunks {
+            out.push_str(chunk);
         }
         out
+    }
+
+    /// Pose `index`'s row of [`TorqueTable::to_csv`], line break included.
+    fn push_csv_row(&self, out: &mut String, index: usize, pose: &PoseRecord) {
+        for key in self.grid.point(index) {
+            let _ = write!(out, "{:.9},", rad_to_deg(key));
+        }
+        out.push_str(pose.status.as_str());
+        let forces = pose.contact_forces_n.iter().flatten();
+        for &value in pose.torques_nm.iter().chain(&pose.angles_rad).chain(forces) {
+            out.push(',');
+            push_number(out, value);
+        }
+        out.push(',');
+        for (i, violation) in pose.limit_violations.iter().enumerate() {
+            if i > 0 {
+                out.push(';');
+            }
+            out.push_str(violation);
+        }
+        out.push('\n');
     }
 
     /// Reads a CSV table file (see [`TorqueTable::from_csv`]).
