@@ -45,6 +45,7 @@
 //! (interleaved runs of `crawlgait bench`). They run 2x faster on one thread than the single
 //! loop.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::gait::spline::{GaitParameterization, Parameterization};
@@ -286,28 +287,34 @@ impl CostModel {
         let channels = CHANNELS;
         let mut values = vec![0.0; grid.len() * channels];
         let mut ok = vec![false; grid.len()];
-        let mut ws = model.workspace();
-        let mut q = vec![0.0; model.robot.nq()];
         let moving = model.moving_joints();
-        for index in 0..grid.len() {
-            let record = &table.poses[index];
-            let row = &mut values[index * channels..(index + 1) * channels];
-            let Ok((planar, _)) =
-                closed_chain_configuration(model, &mut ws, grid.point(index), 0.0, &mut q)
-            else {
-                continue;
-            };
-            if !record.status.is_ok() {
-                continue;
-            }
-            for (k, &c) in columns.iter().enumerate() {
-                row[k] = record.torques_nm[c];
-            }
-            row[HIP] = planar.points[3][1];
-            row[LIMIT_MARGIN] = limit_margin(&model.robot, &moving, &q);
-            row[LOWEST] = collision_height_range(&model.robot, &ws).0;
-            ok[index] = row.iter().all(|v| v.is_finite());
-        }
+        // Each grid point's pose solved again for its hip height, limit margin and lowest point:
+        // in parallel (each point on its own, so the same values on any number of threads).
+        values
+            .par_chunks_mut(channels)
+            .zip(ok.par_iter_mut())
+            .enumerate()
+            .for_each_init(
+                || (model.workspace(), vec![0.0; model.robot.nq()]),
+                |(ws, q), (index, (row, ok))| {
+                    let record = &table.poses[index];
+                    let Ok((planar, _)) =
+                        closed_chain_configuration(model, ws, grid.point(index), 0.0, q)
+                    else {
+                        return;
+                    };
+                    if !record.status.is_ok() {
+                        return;
+                    }
+                    for (k, &c) in columns.iter().enumerate() {
+                        row[k] = record.torques_nm[c];
+                    }
+                    row[HIP] = planar.points[3][1];
+                    row[LIMIT_MARGIN] = limit_margin(&model.robot, &moving, q);
+                    row[LOWEST] = collision_height_range(&model.robot, ws).0;
+                    *ok = row.iter().all(|v| v.is_finite());
+                },
+            );
         let names = [
             "tau2",
             "tau3",
