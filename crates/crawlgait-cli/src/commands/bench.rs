@@ -168,7 +168,10 @@ pub fn run(args: &BenchCommand) -> Result<()> {
     let start = Instant::now();
     let table = build_torque_table(&model, &grid, &settings, &|_| {})?;
     show(
-        &format!("torque table, {} poses (target 0.5 s)", grid.len()),
+        &format!(
+            "torque table, {} poses (target 0.1 s for `crawlgait table`, issue #16)",
+            grid.len()
+        ),
         start.elapsed(),
     );
     elbow_search_bench(&model, &grid, &settings)?;
