@@ -211,6 +211,17 @@ impl Error {
     }
 }
 
+/// As [`ensure_finite`], with the field's name made only for the error: for checks that run
+/// on every value of a table or every solve, where formatting each name costs more than the
+/// check.
+pub fn ensure_finite_with(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        ensure_finite(&field(), value)
+    }
+}
+
 /// Returns [`Error::NonFinite`] unless `value` is finite.
 pub fn ensure_finite(field: &str, value: f64) -> Result<f64> {
     if value.is_finite() {

@@ -279,9 +279,7 @@ fn validate_frames(robot: &RobotModel, frames: &[MotionFrame]) -> Result<()> {
         ));
     }
     for (i, frame) in frames.iter().enumerate() {
-        if !frame.time_s.is_finite() {
-            crate::error::ensure_finite(&format!("time_s of frame {i}"), frame.time_s)?;
-        }
+        crate::error::ensure_finite_with(|| format!("time_s of frame {i}"), frame.time_s)?;
         if i > 0 && frame.time_s <= frames[i - 1].time_s {
             return Err(Error::invalid_parameter(
                 format!("time_s of frame {i}"),
@@ -295,8 +293,8 @@ fn validate_frames(robot: &RobotModel, frames: &[MotionFrame]) -> Result<()> {
         }
         robot.check_configuration(&frame.q)?;
         let base = frame.base.to_homogeneous();
-        if let Some(value) = base.iter().find(|v| !v.is_finite()) {
-            crate::error::ensure_finite(&format!("base placement of frame {i}"), *value)?;
+        for value in base.iter() {
+            crate::error::ensure_finite_with(|| format!("base placement of frame {i}"), *value)?;
         }
         for contact in &frame.contacts {
             if contact.frame >= robot.frames().len() {

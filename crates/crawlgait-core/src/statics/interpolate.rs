@@ -230,11 +230,8 @@ impl GridInterpolator {
         }
         for (i, chunk) in values.chunks_exact(channels).enumerate() {
             if ok[i] {
-                // Formatted only for the error: this runs for every value of every table.
                 for (value, name) in chunk.iter().zip(&channel_names) {
-                    if !value.is_finite() {
-                        crate::error::ensure_finite(&format!("grid point {i} {name}"), *value)?;
-                    }
+                    crate::error::ensure_finite_with(|| format!("grid point {i} {name}"), *value)?;
                 }
             }
         }

@@ -207,15 +207,12 @@ impl TorqueTable {
             for violation in &pose.limit_violations {
                 check_name("limit violation", violation)?;
             }
-            // The name is formatted only for the error (this runs for every pose of every table).
             if pose.status.is_ok() {
                 for (name, &value) in self.torque_names.iter().zip(&pose.torques_nm) {
-                    if !value.is_finite() {
-                        crate::error::ensure_finite(
-                            &format!("pose {index} (ok) {name}_nm"),
-                            value,
-                        )?;
-                    }
+                    crate::error::ensure_finite_with(
+                        || format!("pose {index} (ok) {name}_nm"),
+                        value,
+                    )?;
                 }
             }
         }

@@ -68,9 +68,8 @@ pub fn solve_loaded_into(
             actual: load.len(),
         });
     }
-    // The names are formatted only for the error (this runs for every solve).
-    if let Some((k, value)) = load.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        crate::error::ensure_finite(&format!("generalized load entry {k}"), *value)?;
+    for (k, value) in load.iter().enumerate() {
+        crate::error::ensure_finite_with(|| format!("generalized load entry {k}"), *value)?;
     }
     solve_with(
         model,
@@ -337,19 +336,17 @@ fn check_contacts(model: &RobotModel, contacts: &[Contact]) -> Result<()> {
                 unit: "",
             });
         }
-        // The names are formatted only for the error (this runs for every solve).
         for (axis, v) in ["x", "y", "z"].iter().zip(contact.point.iter()) {
-            if !v.is_finite() {
-                crate::error::ensure_finite(&format!("contact {} point {axis}", contact.name), *v)?;
-            }
+            crate::error::ensure_finite_with(
+                || format!("contact {} point {axis}", contact.name),
+                *v,
+            )?;
         }
         for (axis, v) in ["x", "y", "z"].iter().zip(contact.normal.iter()) {
-            if !v.is_finite() {
-                crate::error::ensure_finite(
-                    &format!("contact {} normal {axis}", contact.name),
-                    *v,
-                )?;
-            }
+            crate::error::ensure_finite_with(
+                || format!("contact {} normal {axis}", contact.name),
+                *v,
+            )?;
         }
     }
     Ok(())
