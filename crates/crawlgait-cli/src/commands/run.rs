@@ -12,8 +12,12 @@ use super::{elbow_search, optimize, setup, stroke_validation};
 use crate::args::{CrawlModelChoice, RobotChoice, RunCommand};
 use crate::config::ElbowDistanceSetting;
 use crate::config::{Resolved, RunConfig, resolve};
+use crawlgait_core::gait::cost::CostModel;
 use crawlgait_core::kinematics::crawl_model::CrawlModel;
 use crawlgait_core::statics::table::TorqueTable;
+
+use super::gait::CheckedCycle;
+use super::optimize::Outcome;
 
 fn new_output_folder() -> Result<PathBuf> {
     for n in 1..10_000 {
@@ -209,36 +213,29 @@ pub fn run(args: &RunCommand) -> Result<()> {
         model.chain.elbow_distance,
         gait_path.display()
     );
-    // The search built and checked the chosen gait's cycle with these settings already.
-    let checked = match searched_cycle.filter(|_| settings.export.cycles == 1) {
-        Some(checked) => checked,
-        None => super::gait::checked_cycle(
-            model,
-            &cost.parameterization,
-            &outcome.optimized.result.x,
-            &settings.cycle,
-            settings.export.cycles,
-        )?,
-    };
+    // The search built and checked one cycle of the chosen and the default gaits already.
+    let cycle_of =
+        |built: Option<CheckedCycle>, model, cost: &CostModel, outcome: &Outcome| match built
+            .filter(|_| settings.export.cycles == 1)
+        {
+            Some(checked) => Ok(checked),
+            None => super::gait::checked_cycle(
+                model,
+                &cost.parameterization,
+                &outcome.optimized.result.x,
+                &settings.cycle,
+                settings.export.cycles,
+            ),
+        };
+    let checked = cycle_of(searched_cycle, model, &cost, &outcome)?;
     print!("{}", super::gait::summary(&checked));
     // With the distance searched: the default distance's cycle, the reference the physics check
     // compares the chosen one with.
     let reference_checked = match reference_design.as_mut() {
-        Some(d) if !args.no_simulate => {
-            match d.checked.take().filter(|_| settings.export.cycles == 1) {
-                Some(checked) => Some(checked),
-                None => Some(
-                    super::gait::checked_cycle(
-                        &d.model,
-                        &d.cost.parameterization,
-                        &d.outcome.optimized.result.x,
-                        &settings.cycle,
-                        settings.export.cycles,
-                    )
-                    .context("the default elbow distance's cycle")?,
-                ),
-            }
-        }
+        Some(d) if !args.no_simulate => Some(
+            cycle_of(d.checked.take(), &d.model, &d.cost, &d.outcome)
+                .context("the default elbow distance's cycle")?,
+        ),
         _ => None,
     };
     let reference = reference_design.as_ref().zip(reference_checked);

@@ -117,12 +117,7 @@ impl TorqueTable {
             push_number(out, value);
         }
         out.push(',');
-        for (i, violation) in pose.limit_violations.iter().enumerate() {
-            if i > 0 {
-                out.push(';');
-            }
-            out.push_str(violation);
-        }
+        out.push_str(&pose.limit_violations.join(";"));
         out.push('\n');
     }
 
