@@ -107,7 +107,7 @@ pub(super) fn certificate(
     let mut gradient = vec![0.0; m];
     for i in 0..m {
         let row = &problem.hessian[i * m..(i + 1) * m];
-        gradient[i] = row.iter().zip(f).map(|(h, x)| h * x).sum::<f64>() - problem.linear[i];
+        gradient[i] = dot(row, f) - problem.linear[i];
     }
     let mut reduced_gradient: Vec<f64> = columns
         .iter()

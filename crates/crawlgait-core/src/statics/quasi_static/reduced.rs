@@ -147,9 +147,27 @@ fn reflect(v: &[f64], beta: f64, start: usize, x: &mut [f64]) {
     axpy(-s, v, x);
 }
 
+/// `a . b` over the shorter of the two. Four partial sums, so that the products need not wait
+/// for one another: a single running sum makes every addition wait for the one before it, and
+/// the compiler may not reorder floating-point additions to avoid that. The result differs from
+/// the sequential sum only by rounding.
 #[inline]
 pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ar, br) = (a4.remainder(), b4.remainder());
+    let mut acc = [0.0f64; 4];
+    for (x, y) in a4.zip(b4) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ar.iter().zip(br) {
+        s += x * y;
+    }
+    s
 }
 
 /// `y += a x`.
@@ -164,7 +182,7 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
 /// returned forces and factorisation).
 #[derive(Debug, Clone, Default)]
 pub(super) struct ReducedWork {
-    /// `T = H P`, m x k row major.
+    /// `T = H P`, m x k column major.
     t: Vec<f64>,
     /// The reduced Hessian, k x k row major, then `Q^T Hr Q`.
     hessian: Vec<f64>,
@@ -205,24 +223,27 @@ pub(super) fn solve_reduced(
     }
     let work = &mut problem.work;
     let hessian = &problem.hessian;
-    // T = H P (m x k, row major), then Hr = P^T T + C (k x k), symmetric.
+    // T = H P (m x k, column major: column b is H's three rows of its contact, H symmetric,
+    // combined by u_b), then Hr = P^T T + C (k x k), symmetric.
     let t = &mut work.t[..m * k];
-    for (h_row, t_row) in hessian.chunks_exact(m).zip(t.chunks_exact_mut(k)) {
-        for (tj, col) in t_row.iter_mut().zip(columns) {
-            let c3 = 3 * col.contact;
-            *tj = h_row[c3] * col.u.x + h_row[c3 + 1] * col.u.y + h_row[c3 + 2] * col.u.z;
+    for (t_col, col) in t.chunks_exact_mut(m).zip(columns) {
+        let c3 = 3 * col.contact;
+        let (h0, h1, h2) = (
+            &hessian[c3 * m..(c3 + 1) * m],
+            &hessian[(c3 + 1) * m..(c3 + 2) * m],
+            &hessian[(c3 + 2) * m..(c3 + 3) * m],
+        );
+        let u = col.u;
+        for (((ti, a), b), c) in t_col.iter_mut().zip(h0).zip(h1).zip(h2) {
+            *ti = a * u.x + b * u.y + c * u.z;
         }
     }
     let hr = &mut work.hessian[..k * k];
     for (a, ca) in columns.iter().enumerate() {
         let c3 = 3 * ca.contact;
-        let (t0, t1, t2) = (
-            &t[c3 * k..c3 * k + a + 1],
-            &t[(c3 + 1) * k..(c3 + 1) * k + a + 1],
-            &t[(c3 + 2) * k..(c3 + 2) * k + a + 1],
-        );
         for b in 0..=a {
-            let v = ca.u.x * t0[b] + ca.u.y * t1[b] + ca.u.z * t2[b];
+            let tb = &t[b * m + c3..b * m + c3 + 3];
+            let v = ca.u.x * tb[0] + ca.u.y * tb[1] + ca.u.z * tb[2];
             hr[a * k + b] = v;
             hr[b * k + a] = v;
         }
@@ -278,23 +299,34 @@ pub(super) fn solve_reduced(
             row[j] = xj[i];
         }
     }
-    // M = Q^T Hr Q, two-sided, one reflector at a time (M stays symmetric):
+    // M = Q^T Hr Q, two-sided, one reflector at a time (M stays symmetric), on the lower
+    // triangle only, the only part read afterwards:
     // p = beta M v; w = p - (beta/2)(v.p) v; M -= v w^T + w v^T.
     let p = &mut work.p[..k];
     for j in 0..BASE_DOF {
         let v = &reduced.reflectors[j * k..(j + 1) * k];
         let beta = reduced.betas[j];
-        for (pi, row) in p.iter_mut().zip(hr.chunks_exact(k)) {
-            *pi = beta * dot(&row[j..], &v[j..]);
+        // p = M v from the lower triangle: row i (i >= j, else v_i = 0 and the row's lower
+        // part meets only zeros of v) gives p_i its columns j..=i and, through symmetry,
+        // gives every p_c (c < i) the term M_ic v_i.
+        p.fill(0.0);
+        for i in j..k {
+            let row = &hr[i * k..i * k + i + 1];
+            let vi = v[i];
+            let s = dot(&row[j..], &v[j..=i]);
+            axpy(vi, &row[..i], &mut p[..i]);
+            p[i] += s;
+        }
+        for pi in p.iter_mut() {
+            *pi *= beta;
         }
         let half = 0.5 * beta * dot(&v[j..], &p[j..]);
         axpy(-half, &v[j..], &mut p[j..]);
-        for (i, row) in hr.chunks_exact_mut(k).enumerate() {
-            // Rows above j: v_i = 0, only the w_i v^T term (zero left of j).
-            axpy(-p[i], &v[j..], &mut row[j..]);
-            if i >= j {
-                axpy(-v[i], p, row);
-            }
+        // Rows above j lose nothing on their lower part (v is zero there).
+        for i in j..k {
+            let row = &mut hr[i * k..i * k + i + 1];
+            axpy(-v[i], &p[..=i], row);
+            axpy(-p[i], &v[j..=i], &mut row[j..]);
         }
     }
     reduced.apply_qt(y);
