@@ -170,6 +170,13 @@ impl ClosedChain {
             .is_ok_and(|roots| roots.poses().iter().any(ClosedChainPose::is_above_floor))
     }
 
+    /// [`ClosedChain::solve`]'s pose, `None` where it errs, without building the error (for
+    /// scans over many poses, where a failure is an answer, not a problem to report).
+    pub fn try_solve(&self, theta3: f64, theta4: f64, alpha: f64) -> Option<ClosedChainPose> {
+        let roots = self.solve_roots(theta3, theta4, alpha).ok()?;
+        roots.poses().iter().find(|p| p.is_above_floor()).copied()
+    }
+
     /// The root that keeps ankle, knee, hip and shoulder strictly above the floor (`z > 0`). If
     /// both roots do, the one whose ankle is higher (for the same toe, the larger `sin(theta1)`;
     /// with the Nao's proportions this is the root with `theta1` in `(0, pi)` and the knee bent

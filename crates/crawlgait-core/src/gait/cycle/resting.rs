@@ -18,12 +18,13 @@
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{
     LIMIT_TOLERANCE, arm_failure_depends_on_pose, closed_chain_configuration,
-    collision_height_range_of, planar_base,
+    collision_height_range_of, planar_base, shape_half_height,
 };
 use crate::kinematics::forward::{forward_kinematics_of, frame_placement};
+use nalgebra::IsometryMatrix3;
 use rayon::prelude::*;
 
-use crate::model::Workspace;
+use crate::model::{Shape, Workspace};
 use crate::units::{deg_to_rad, rad_to_deg};
 use crate::{Error, Result};
 
@@ -83,9 +84,10 @@ struct Evaluator<'a> {
     /// every point of one set touches the floor.
     supports: Vec<Vec<(usize, f64)>>,
     moving: Vec<usize>,
-    /// The joints above the trunk's bodies, in order, when the trunk's height can be had from
-    /// the planar pose alone (see [`trunk_chain`]); `None`: from the whole configuration.
-    trunk_joints: Option<Vec<usize>>,
+    /// The trunk's collision shapes placed relative to the root body, when the trunk's height
+    /// can be had from the planar pose alone (see [`trunk_shapes`]); `None`: from the whole
+    /// configuration.
+    trunk_shapes: Option<Vec<(IsometryMatrix3<f64>, Shape)>>,
 }
 
 /// The joints whose child is a trunk body, in joint order, when every one of them is a joint
@@ -117,23 +119,52 @@ fn trunk_chain(model: &CrawlModel, trunk_bodies: &[usize]) -> Option<Vec<usize>>
     rigid.then_some(joints)
 }
 
+/// The trunk's collision shapes placed relative to the root body, when [`trunk_chain`] says
+/// the trunk is rigid with the root in every configuration (the template's joint values).
+fn trunk_shapes(
+    model: &CrawlModel,
+    trunk_bodies: &[usize],
+) -> Option<Vec<(IsometryMatrix3<f64>, Shape)>> {
+    let joints = trunk_chain(model, trunk_bodies)?;
+    let robot = &model.robot;
+    let mut ws = model.workspace();
+    forward_kinematics_of(
+        robot,
+        &mut ws,
+        &IsometryMatrix3::identity(),
+        &model.template,
+        &joints,
+    );
+    Some(
+        robot
+            .collisions()
+            .iter()
+            .filter(|c| trunk_bodies.contains(&c.body))
+            .map(|c| (ws.body_placements[c.body] * c.placement, c.shape))
+            .collect(),
+    )
+}
+
 impl Evaluator<'_> {
     /// The lowest point of the trunk's shapes (m) at `parameters`, `None` where the pose does not
-    /// solve: the value [`Evaluator::heights`] gives, to the bit, but from the planar pose and the
-    /// trunk's few joints when [`trunk_chain`] allows (about ten times cheaper than the whole
-    /// configuration, whose arms need three passes of forward kinematics).
+    /// solve: the value [`Evaluator::heights`] gives (to rounding: the shapes are placed from
+    /// the root in one step, not joint by joint), but from the planar pose and the trunk's
+    /// shapes alone when [`trunk_chain`] allows (far cheaper than the whole configuration, whose
+    /// arms need three passes of forward kinematics; the scan's bulk).
     fn trunk_height(&mut self, parameters: [f64; 3]) -> Option<f64> {
-        let Some(joints) = &self.trunk_joints else {
+        let Some(shapes) = &self.trunk_shapes else {
             return self.heights(parameters).map(|h| h.trunk);
         };
         let [theta3, theta4, alpha] = parameters;
-        let planar = self.model.chain.solve(theta3, theta4, alpha).ok()?;
+        let planar = self.model.chain.try_solve(theta3, theta4, alpha)?;
         let base = planar_base(self.model, &planar, 0.0);
-        let robot = &self.model.robot;
-        forward_kinematics_of(robot, &mut self.ws, &base, &self.model.template, joints);
-        let (trunk, _) =
-            collision_height_range_of(robot, &self.ws, |b| self.trunk_bodies.contains(&b));
-        Some(trunk)
+        let mut low = f64::INFINITY;
+        for (relative, shape) in shapes {
+            let placement = base * relative;
+            let half = shape_half_height(*shape, placement.rotation.matrix());
+            low = low.min(placement.translation.vector.z - half);
+        }
+        Some(low)
     }
 
     fn heights(&mut self, parameters: [f64; 3]) -> Option<Heights> {
@@ -354,7 +385,7 @@ pub(crate) fn resting_pose(
     let trunk_bodies = trunk_bodies(model);
     let contact_bodies = contact_bodies(model);
     let moving = model.moving_joints();
-    let trunk_joints = trunk_chain(model, &trunk_bodies);
+    let trunk_shapes = trunk_shapes(model, &trunk_bodies);
     let step = deg_to_rad(1.0) * span.signum();
     let count = (span.abs() / step.abs() + 1e-9).floor() as usize;
     // One evaluator per thread; the alphas' poses collected in alpha order (deterministic).
@@ -369,7 +400,7 @@ pub(crate) fn resting_pose(
                 contact_bodies: contact_bodies.clone(),
                 supports: supports.to_vec(),
                 moving: moving.clone(),
-                trunk_joints: trunk_joints.clone(),
+                trunk_shapes: trunk_shapes.clone(),
             },
             |eval, k| {
                 let mut out = Vec::new();
@@ -425,15 +456,18 @@ mod tests {
         vec![edge, hips]
     }
 
-    /// The trunk's height from the planar pose and the trunk's joints is the one the whole
-    /// configuration gives, to the bit, where the pose solves and where it does not.
+    /// The trunk's height from the planar pose and the trunk's shapes is the one the whole
+    /// configuration gives, to rounding, where the pose solves and where it does not.
     #[test]
     fn the_trunk_height_from_the_trunk_alone_is_the_whole_configurations() {
         let (model, _) = CrawlModel::nao().unwrap();
         let trunk_bodies = trunk_bodies(&model);
-        let joints = trunk_chain(&model, &trunk_bodies);
-        assert!(joints.is_some(), "the Nao's trunk is rigid with its root");
-        let make = |trunk_joints| Evaluator {
+        let shapes = trunk_shapes(&model, &trunk_bodies);
+        assert!(
+            shapes.as_ref().is_some_and(|s| s.len() >= 3),
+            "the Nao's trunk is rigid with its root and has shapes"
+        );
+        let make = |trunk_shapes| Evaluator {
             model: &model,
             ws: model.workspace(),
             q: vec![0.0; model.robot.nq()],
@@ -441,17 +475,18 @@ mod tests {
             contact_bodies: contact_bodies(&model),
             supports: edge_and_hip_supports(&model),
             moving: model.moving_joints(),
-            trunk_joints,
+            trunk_shapes,
         };
-        let (mut fast, mut whole) = (make(joints), make(None));
+        let (mut fast, mut whole) = (make(shapes), make(None));
         let (mut solved, mut unsolved) = (0, 0);
         for t3 in (-30..=90).step_by(7) {
             for t4 in (-45..=40).step_by(6) {
                 for a in (-88..=-40).step_by(8) {
                     let p = [t3, t4, a].map(|v| deg_to_rad(f64::from(v)));
                     let (f, w) = (fast.trunk_height(p), whole.trunk_height(p));
-                    assert_eq!(f.map(f64::to_bits), w.map(f64::to_bits), "{p:?}");
-                    if f.is_some() {
+                    assert_eq!(f.is_some(), w.is_some(), "{p:?}");
+                    if let (Some(f), Some(w)) = (f, w) {
+                        assert!((f - w).abs() <= 1e-12, "{p:?}: {f} against {w}");
                         solved += 1;
                     } else {
                         unsolved += 1;
@@ -476,7 +511,7 @@ mod tests {
             model: &model,
             ws: model.workspace(),
             q: vec![0.0; model.robot.nq()],
-            trunk_joints: trunk_chain(&model, &trunk_bodies),
+            trunk_shapes: trunk_shapes(&model, &trunk_bodies),
             trunk_bodies,
             contact_bodies: contact_bodies(&model),
             supports: edge_and_hip_supports(&model),
