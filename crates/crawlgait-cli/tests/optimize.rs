@@ -392,6 +392,32 @@ fn the_spline_parameterization_takes_its_knots_and_the_table_range() {
     );
 }
 
+/// The grid-centre baseline is the centre of the table's own (theta3, theta4) ranges, in the
+/// JSON and in the summary, not the seed's Table 1 centre (20, -7.5 deg), which this grid does
+/// not hold.
+#[test]
+fn the_grid_centre_nominal_is_the_centre_of_the_tables_grid() {
+    let grid = [
+        "--theta3",
+        "0:10:5",
+        "--theta4",
+        "-30:-10:10",
+        "--alpha",
+        "-90:-30:10",
+        "--max-evaluations",
+        "200",
+    ];
+    let outcome = json(&succeed(&[&["optimize", "--json"][..], &grid[..]].concat()));
+    let centre = &outcome["nominal_grid_centre"];
+    assert_abs_diff_eq!(number(&centre["theta3_deg"]), 5.0, epsilon = 1e-9);
+    assert_abs_diff_eq!(number(&centre["theta4_deg"]), -20.0, epsilon = 1e-9);
+    let summary = succeed(&[&["optimize"][..], &grid[..]].concat());
+    assert!(
+        summary.contains("nominal at grid centre (5.0, -20.0)"),
+        "{summary}"
+    );
+}
+
 #[test]
 fn bad_optimize_inputs_exit_2_naming_the_flag_or_file() {
     let scratch = Scratch::new("optimize-bad");

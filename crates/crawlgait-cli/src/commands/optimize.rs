@@ -31,7 +31,7 @@ impl crawlgait_core::optimize::Observer for ProgressObserver {
 
 /// The nominal baselines and the optimized gait.
 pub struct Outcome {
-    /// At the grid centre (20, -7.5 deg).
+    /// At the centre of the table's (theta3, theta4) ranges (20, -7.5 deg on the seed's Table 1).
     pub centre: NominalGait,
     /// The original code's nominal (16.5, 27.5 deg).
     pub original: NominalGait,
@@ -54,7 +54,9 @@ pub fn design(
     quiet: bool,
 ) -> Result<Outcome> {
     let kind: OptimizerKind = optimizer.parse()?;
-    let centre = nominal_gait(cost, deg_to_rad(20.0), deg_to_rad(-7.5))?;
+    let [[t3lo, t3hi], [t4lo, t4hi]] = cost.table_ranges_rad;
+    // The robot's own grid, not the Nao's Table 1 (whose centre another robot's grid may not hold).
+    let centre = nominal_gait(cost, 0.5 * (t3lo + t3hi), 0.5 * (t4lo + t4hi))?;
     let original = nominal_gait(cost, deg_to_rad(16.5), deg_to_rad(27.5))?;
     let nodes = |min: f64, max: f64| -> Vec<f64> {
         let n = ((max - min) / deg_to_rad(2.5)).round() as usize;
@@ -62,7 +64,6 @@ pub fn design(
             .map(|i| min + (max - min) * i as f64 / n.max(1) as f64)
             .collect()
     };
-    let [[t3lo, t3hi], [t4lo, t4hi]] = cost.table_ranges_rad;
     let best_nominal = best_nominal_gait(cost, &nodes(t3lo, t3hi), &nodes(t4lo, t4hi))?;
     let bar = crate::progress::spinner("optimizing", quiet);
     let optimized = optimize_gait(
@@ -149,7 +150,7 @@ pub fn outcome_json(cost: &CostModel, o: &Outcome) -> Value {
 pub fn outcome_text(cost: &CostModel, o: &Outcome) -> String {
     let line = |name: &str, b: &CostBreakdown| {
         format!(
-            "  {name:<34} torque cost {:>9.5} N^2 m^2 s   violations {:>5.3} s   {}\n",
+            "  {name:<36} torque cost {:>9.5} N^2 m^2 s   violations {:>5.3} s   {}\n",
             b.torque_cost,
             b.violations.total_s(),
             if b.violation_measure <= 0.0 {
@@ -159,17 +160,21 @@ pub fn outcome_text(cost: &CostModel, o: &Outcome) -> String {
             }
         )
     };
+    // A nominal gait's line, named with its (theta3, theta4) in degrees.
+    let nominal = |name: &str, n: &NominalGait| {
+        line(
+            &format!(
+                "{name} ({:.1}, {:.1})",
+                rad_to_deg(n.theta3_rad),
+                rad_to_deg(n.theta4_rad)
+            ),
+            &n.cost,
+        )
+    };
     let mut s = format!("torques from: {}\n", cost.torque_source);
-    s += &line("nominal at grid centre (20, -7.5)", &o.centre.cost);
-    s += &line("nominal of the original (16.5, 27.5)", &o.original.cost);
-    s += &line(
-        &format!(
-            "best nominal ({:.1}, {:.1})",
-            rad_to_deg(o.best_nominal.theta3_rad),
-            rad_to_deg(o.best_nominal.theta4_rad)
-        ),
-        &o.best_nominal.cost,
-    );
+    s += &nominal("nominal at grid centre", &o.centre);
+    s += &nominal("nominal of the original", &o.original);
+    s += &nominal("best nominal", &o.best_nominal);
     s += &line(
         &format!("optimized ({})", o.optimized.result.solver),
         &o.optimized.cost,
