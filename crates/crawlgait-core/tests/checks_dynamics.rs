@@ -10,7 +10,7 @@ use approx::assert_relative_eq;
 use checks_support::{nao, stroke_frames, stroke_frames_lasting};
 use crawlgait_core::gait::checks::rates::generalized_rates_into;
 use crawlgait_core::gait::checks::{CheckSettings, TorqueModel, ViolationKind, check_motion};
-use crawlgait_core::gait::cycle::{CycleSettings, build_cycle};
+use crawlgait_core::gait::cycle::{Cycle, CycleSettings, build_cycle};
 use crawlgait_core::gait::frames::MotionFrame;
 use crawlgait_core::gait::spline::{GaitParameterization, Parameterization, Seed12};
 use crawlgait_core::units::deg_to_rad;
@@ -163,17 +163,21 @@ fn a_frame_its_contacts_cannot_carry_gets_its_torque_from_the_floor_points() {
     assert_eq!(report.torque_models.floor_points, 1);
 }
 
-#[test]
-fn the_default_cycle_is_counted_whole_with_the_model_of_each_figure() {
-    // The best feasible nominal gait of `crawlgait run` (theta3 -2.5, theta4 -30 deg).
-    let model = nao();
+/// The cycle of the best feasible nominal gait of `crawlgait run` (theta3 -2.5, theta4 -30 deg).
+fn best_nominal_cycle(model: &crawlgait_core::kinematics::crawl_model::CrawlModel) -> Cycle {
     let p = GaitParameterization::Seed12(Seed12 {
         alpha_start_rad: deg_to_rad(-45.0),
         alpha_end_rad: deg_to_rad(-88.0),
         ..Seed12::default()
     });
     let params = p.nominal_parameters(deg_to_rad(-2.5), deg_to_rad(-30.0));
-    let cycle = build_cycle(&model, &p, &params, &CycleSettings::default()).unwrap();
+    build_cycle(model, &p, &params, &CycleSettings::default()).unwrap()
+}
+
+#[test]
+fn the_default_cycle_is_counted_whole_with_the_model_of_each_figure() {
+    let model = nao();
+    let cycle = best_nominal_cycle(&model);
     let report = check_motion(&model.robot, &cycle.frames, &CheckSettings::default()).unwrap();
     let counts = report.torque_models;
     println!("{counts:?}");
@@ -212,4 +216,50 @@ fn the_default_cycle_is_counted_whole_with_the_model_of_each_figure() {
         .map(|p| p.segment.as_str())
         .collect();
     assert_eq!(segments.len(), 6);
+}
+
+/// The frames of a motion are checked in fixed runs, each frame's statics starting from the
+/// frame before's working set: every figure agrees with the frame checked alone (a cold start)
+/// to the certificate's tolerance, with the same model, and the report is the same to the bit
+/// on one thread and two.
+#[test]
+fn warm_started_frame_checks_agree_with_each_frame_alone_and_on_any_thread_count() {
+    let model = nao();
+    let cycle = best_nominal_cycle(&model);
+    // Without inertia a frame's figure does not depend on its neighbours' positions.
+    let settings = CheckSettings {
+        inertia: false,
+        ..CheckSettings::default()
+    };
+    let whole = check_motion(&model.robot, &cycle.frames, &settings).unwrap();
+    let mut worst = 0.0f64;
+    for (i, figure) in whole.frame_torques.iter().enumerate() {
+        let alone = check_motion(&model.robot, &cycle.frames[i..=i], &settings).unwrap();
+        let cold = &alone.frame_torques[0];
+        assert_eq!(figure.model, cold.model, "frame {i}");
+        for (a, b) in figure.torque_nm.iter().zip(&cold.torque_nm) {
+            worst = worst.max((a - b).abs());
+        }
+    }
+    println!("largest difference to the cold start: {worst:e} N m");
+    // The certificate's bound: 5e-7 N m times max(1, sqrt(objective)), objectives of a few N^2 m^2.
+    assert!(worst < 2e-6, "{worst:e} N m");
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| check_motion(&model.robot, &cycle.frames, &CheckSettings::default()))
+            .unwrap()
+    };
+    let (one, two) = (on(1), on(2));
+    for (a, b) in one.frame_torques.iter().zip(&two.frame_torques) {
+        let bits = |t: &[f64]| t.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&a.torque_nm),
+            bits(&b.torque_nm),
+            "frame {}",
+            a.frame_index
+        );
+    }
 }

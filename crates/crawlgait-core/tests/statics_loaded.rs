@@ -36,6 +36,7 @@ fn a_load_of_half_the_gravity_is_one_and_a_half_gravity() {
             load.as_slice(),
             &mut scratch,
             &mut loaded,
+            None,
         )
         .unwrap();
         let reference = solve(&model, &ws, &contacts, &heavier);
@@ -84,6 +85,7 @@ fn a_load_on_a_joint_no_contact_reaches_lands_on_its_motor() {
         &load,
         &mut scratch,
         &mut loaded,
+        None,
     )
     .unwrap();
     let rest = solve(&model, &ws, &contacts, &settings);
@@ -111,6 +113,7 @@ fn a_load_of_the_wrong_length_or_not_finite_is_an_error() {
         &short,
         &mut scratch,
         &mut out,
+        None,
     );
     assert!(matches!(e, Err(Error::Dimension { .. })), "{e:?}");
     let mut nan = vec![0.0; BASE_DOF + model.nq()];
@@ -123,6 +126,7 @@ fn a_load_of_the_wrong_length_or_not_finite_is_an_error() {
         &nan,
         &mut scratch,
         &mut out,
+        None,
     );
     assert!(e.is_err());
 }

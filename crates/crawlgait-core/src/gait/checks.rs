@@ -40,12 +40,17 @@ pub use velocity::joint_velocity;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use self::frame_check::{FrameScratch, check_frame};
+use self::frame_check::{FrameOutcome, FrameScratch, check_frame};
 use self::torque::TorqueSettings;
 use crate::gait::frames::MotionFrame;
 use crate::model::RobotModel;
 use crate::statics::quasi_static::StaticsSettings;
 use crate::{Error, Result};
+
+/// Frames checked one after the other by one thread in [`check_motion`], each frame's statics
+/// starting from the frame before's working set: long enough that most frames start warm, short
+/// enough that a cycle's hundred frames keep two threads busy.
+const FRAMES_PER_RUN: usize = 8;
 
 /// Settings of [`check_motion`].
 #[derive(Debug, Clone, PartialEq)]
@@ -346,13 +351,22 @@ pub fn check_motion(
         inertia: settings.inertia,
         support_height_m: settings.support_height_m,
     };
-    let outcomes: Vec<_> = (0..frames.len())
+    // Runs of consecutive frames, in parallel; within a run each frame's statics start from
+    // the frame before's working set (a fixed partition: the same bits on any thread count).
+    let runs: Vec<Vec<FrameOutcome>> = (0..frames.len().div_ceil(FRAMES_PER_RUN))
         .into_par_iter()
         .map_init(
             || FrameScratch::new(robot),
-            |scratch, i| check_frame(robot, frames, i, settings, &torque_settings, scratch),
+            |scratch, run| {
+                scratch.forget_working_sets();
+                let end = ((run + 1) * FRAMES_PER_RUN).min(frames.len());
+                (run * FRAMES_PER_RUN..end)
+                    .map(|i| check_frame(robot, frames, i, settings, &torque_settings, scratch))
+                    .collect::<Result<Vec<_>>>()
+            },
         )
         .collect::<Result<_>>()?;
+    let outcomes = runs.into_iter().flatten();
 
     let mut violations = Vec::new();
     let mut margin: Option<(f64, usize)> = None;

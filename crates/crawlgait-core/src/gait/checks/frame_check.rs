@@ -31,6 +31,11 @@ impl FrameScratch {
             floor_points: Vec::new(),
         }
     }
+
+    /// The next frame's statics start cold (see [`TorqueScratch::forget_working_sets`]).
+    pub(super) fn forget_working_sets(&mut self) {
+        self.torque.forget_working_sets();
+    }
 }
 
 /// What one frame contributes to the report.

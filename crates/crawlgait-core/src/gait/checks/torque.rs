@@ -32,7 +32,7 @@ use crate::kinematics::jacobian::BASE_DOF;
 use crate::model::{RobotModel, Workspace};
 use crate::statics::quasi_static::{
     Contact, EQUILIBRIUM_TOLERANCE, StaticsScratch, StaticsSettings, StaticsSolution,
-    StaticsStatus, solve_loaded_into,
+    StaticsStatus, WarmStart, solve_loaded_into,
 };
 
 /// Which supports and forces a frame's torque figure comes from (see the module documentation).
@@ -112,6 +112,12 @@ pub(super) struct TorqueScratch {
     solution: StaticsSolution,
     quasi: StaticsSolution,
     supports: Vec<Contact>,
+    /// The working sets of the last frame's planned contacts (with the motion's inertia, and
+    /// without), the start of the next frame's solves when it has the same contacts.
+    warm_loaded: WarmStart,
+    warm_quasi: WarmStart,
+    /// The names of the contacts those working sets belong to.
+    warm_contacts: Vec<String>,
 }
 
 impl TorqueScratch {
@@ -127,6 +133,33 @@ impl TorqueScratch {
             solution: StaticsSolution::empty(robot, 0),
             quasi: StaticsSolution::empty(robot, 0),
             supports: Vec::new(),
+            warm_loaded: WarmStart::new(),
+            warm_quasi: WarmStart::new(),
+            warm_contacts: Vec::new(),
+        }
+    }
+
+    /// Forgets the last frame's working sets: the next frame starts cold (as the first frame
+    /// of each of [`super::check_motion`]'s fixed runs of frames, so that the results do not
+    /// depend on how the frames are shared among threads).
+    pub(super) fn forget_working_sets(&mut self) {
+        self.warm_loaded.clear();
+        self.warm_quasi.clear();
+        self.warm_contacts.clear();
+    }
+
+    /// Keeps the working sets only if `planned` are the contacts they belong to.
+    fn keep_working_sets_for(&mut self, planned: &[Contact]) {
+        let same = self.warm_contacts.len() == planned.len()
+            && self
+                .warm_contacts
+                .iter()
+                .zip(planned)
+                .all(|(a, b)| *a == b.name);
+        if !same {
+            self.forget_working_sets();
+            self.warm_contacts
+                .extend(planned.iter().map(|c| c.name.clone()));
         }
     }
 }
@@ -155,11 +188,13 @@ pub(super) fn peak(robot: &RobotModel, torques: &[f64], scale: f64) -> (f64, usi
     best
 }
 
-/// The quasi-static companion: `contacts` without the inertial force.
+/// The quasi-static companion: `contacts` without the inertial force (`planned`: they are the
+/// frame's planned contacts, whose last working set starts the solve).
 fn quasi_static(
     robot: &RobotModel,
     workspace: &Workspace,
     contacts: &[Contact],
+    planned: bool,
     settings: &TorqueSettings,
     s: &mut TorqueScratch,
 ) -> Result<Option<Vec<f64>>> {
@@ -172,6 +207,7 @@ fn quasi_static(
         &s.load,
         &mut s.statics,
         &mut s.quasi,
+        planned.then_some(&mut s.warm_quasi),
     )?;
     Ok((s.quasi.status == StaticsStatus::Optimal).then(|| s.quasi.joint_torques_nm.clone()))
 }
@@ -244,6 +280,7 @@ pub(super) fn frame_torque(
     let mut model = TorqueModel::PlannedContacts;
     let mut feasible = false;
     if !planned.is_empty() {
+        s.keep_working_sets_for(planned);
         solve_loaded_into(
             robot,
             workspace,
@@ -252,6 +289,7 @@ pub(super) fn frame_torque(
             &s.load,
             &mut s.statics,
             &mut s.solution,
+            Some(&mut s.warm_loaded),
         )?;
         feasible = s.solution.status == StaticsStatus::Optimal;
         if !feasible {
@@ -270,6 +308,7 @@ pub(super) fn frame_torque(
             &s.load,
             &mut s.statics,
             &mut s.solution,
+            None,
         )?;
         model = match s.solution.status {
             StaticsStatus::Optimal => TorqueModel::FloorPoints,
@@ -283,7 +322,8 @@ pub(super) fn frame_torque(
     let base_residual = s.solution.equilibrium_residual;
     let supports = std::mem::take(&mut s.supports);
     let quasi_static_torque_nm = if settings.inertia {
-        quasi_static(robot, workspace, &supports, settings, s)?
+        let planned_supports = model == TorqueModel::PlannedContacts;
+        quasi_static(robot, workspace, &supports, planned_supports, settings, s)?
     } else if model == TorqueModel::PlannedContacts || model == TorqueModel::FloorPoints {
         Some(torque_nm.clone())
     } else {

@@ -137,7 +137,8 @@ pub(crate) fn solve_working_set(
 /// the next by [`super::solve_quasi_static_warm`]: neighbouring poses of a grid mostly share
 /// their lifting and sliding contacts, and their slip directions differ little, so the
 /// working-set method starts close to its answer. Empty (no start) after [`WarmStart::new`],
-/// [`WarmStart::clear`] and a pose that needed Clarabel.
+/// [`WarmStart::clear`] and a pose Clarabel could not solve; after one Clarabel solved, the
+/// working set read off its forces (so that one hard pose does not send the next ones cold).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct WarmStart {
     states: Vec<State>,
@@ -190,6 +191,34 @@ impl WarmStart {
             }
         }
         self.previous_directions.clear();
+    }
+
+    /// The working set of a solution given by its forces (3 per contact, e.g. Clarabel's): a
+    /// contact whose normal force is below `tolerance` (N) is dropped, one within `tolerance` of
+    /// its cone's surface slides along its tangential force, the others are free. Only a
+    /// start: the next pose's answer is certified whatever it is.
+    pub(crate) fn seed_from_forces(
+        &mut self,
+        contacts: &[Contact],
+        forces: &[f64],
+        mu: f64,
+        tolerance: f64,
+    ) {
+        self.set_all_free(contacts.len());
+        for (c, contact) in contacts.iter().enumerate() {
+            let fc = force(forces, c);
+            let n = contact.normal.into_inner();
+            let normal = fc.dot(&n);
+            let tangential = fc - normal * n;
+            let size = tangential.norm();
+            if normal < tolerance {
+                self.states[c] = State::Dropped;
+            } else if mu * normal - size < tolerance && size > 0.0 {
+                self.states[c] = State::Sliding;
+                self.directions[c] = tangential / size;
+                self.slip[c] = size;
+            }
+        }
     }
 
     /// Every one of `n` contacts free (the closed form's answer).
@@ -541,6 +570,32 @@ mod tests {
         let mut start = warm.clone();
         start.extrapolate();
         assert_eq!(start.directions[0], at(0.3));
+    }
+
+    /// A solution's forces give its working set: no normal force, dropped; on the cone's
+    /// surface, sliding along the tangential force; inside, free.
+    #[test]
+    fn a_working_set_is_read_off_forces() {
+        let contact = |name: &str| Contact {
+            name: name.into(),
+            body: 0,
+            point: nalgebra::Point3::origin(),
+            normal: nalgebra::Unit::new_normalize(Vector3::z()),
+        };
+        let contacts = [contact("lifted"), contact("slipping"), contact("holding")];
+        let mu = 0.5;
+        #[rustfmt::skip]
+        let forces = [
+            1e-9, 0.0, 1e-9,
+            0.3, -0.4, 1.0 + 1e-9,
+            0.1, 0.0, 1.0,
+        ];
+        let mut warm = WarmStart::new();
+        warm.seed_from_forces(&contacts, &forces, mu, 1e-6);
+        assert!(warm.fits(3));
+        assert_eq!(warm.states, [State::Dropped, State::Sliding, State::Free]);
+        assert!((warm.directions[1] - Vector3::new(0.6, -0.8, 0.0)).norm() < 1e-12);
+        assert!((warm.slip[1] - 0.5).abs() < 1e-12);
     }
 
     /// The expanded objective's rounding bound holds against the residual form

@@ -51,7 +51,10 @@ pub fn solve_quasi_static_into(
 /// floating-base convention of [`crate::kinematics::jacobian`]) added to gravity's: the contact
 /// forces and motor torques then balance `g(q) + load`, e.g. `load = M a + h` from
 /// [`crate::kinematics::inverse_dynamics`] for a moving robot (`tau = g + load - J^T f`, the base's
-/// six rows exact). Errors also for a `load` of another length or with a non-finite entry.
+/// six rows exact). With `warm`, the working-set method starts from it and leaves this pose's
+/// working set there, as [`solve_quasi_static_warm`] does (e.g. the frames of a motion, one
+/// after the other). Errors also for a `load` of another length or with a non-finite entry.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_loaded_into(
     model: &RobotModel,
     workspace: &Workspace,
@@ -60,6 +63,7 @@ pub fn solve_loaded_into(
     load: &[f64],
     scratch: &mut StaticsScratch,
     out: &mut StaticsSolution,
+    warm: Option<&mut WarmStart>,
 ) -> Result<()> {
     if load.len() != BASE_DOF + model.nq() {
         return Err(Error::Dimension {
@@ -79,14 +83,15 @@ pub fn solve_loaded_into(
         Some(load),
         scratch,
         out,
-        None,
+        warm,
         None,
     )
 }
 
 /// As [`solve_quasi_static_into`], starting the working-set method from `warm` (the working set
-/// of a neighbouring pose, see [`WarmStart`]) and leaving this pose's working set there (or
-/// clearing it when the pose needed Clarabel). The answer is certified to the same tolerance
+/// of a neighbouring pose, see [`WarmStart`]) and leaving this pose's working set there (when
+/// the pose needed Clarabel, the one read off its forces, or none if Clarabel failed too). The
+/// answer is certified to the same tolerance
 /// as without a start, but its last bits depend on the start: for reproducible results feed
 /// the poses in a fixed order from a fixed start (e.g. [`WarmStart::clear`] at each grid row).
 /// With a start, the closed form is skipped (it is computed only if the working set fails,
@@ -287,7 +292,7 @@ fn solve_with(
 
     // The closed-form forces stay in `out` for diagnosis unless the conic solve succeeds.
     out.solver = "clarabel";
-    if let Some(warm) = warm {
+    if let Some(warm) = warm.as_deref_mut() {
         warm.clear();
     }
     let outcome = solve_conic(
@@ -311,6 +316,15 @@ fn solve_with(
                 finish(model, settings, scratch, out);
                 out.bounds_active =
                     min_cone_slack(contacts, mu, scratch) <= ACTIVE_BOUND_RELATIVE * weight;
+                // The next pose starts from this answer's working set, read off its forces.
+                if let Some(warm) = warm {
+                    warm.seed_from_forces(
+                        contacts,
+                        scratch.forces.as_slice(),
+                        mu,
+                        ACTIVE_BOUND_RELATIVE * weight,
+                    );
+                }
                 StaticsStatus::Optimal
             } else {
                 StaticsStatus::NotConverged
