@@ -184,7 +184,7 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
 pub(super) struct ReducedWork {
     /// `T = H P`, m x k column major.
     t: Vec<f64>,
-    /// The reduced Hessian, k x k row major, then `Q^T Hr Q`.
+    /// The reduced Hessian, k x k row major, then `Q^T Hr Q` (the lower triangle only).
     hessian: Vec<f64>,
     /// `(A P)^T`, column major (6 columns of k).
     x: Vec<f64>,
@@ -224,7 +224,8 @@ pub(super) fn solve_reduced(
     let work = &mut problem.work;
     let hessian = &problem.hessian;
     // T = H P (m x k, column major: column b is H's three rows of its contact, H symmetric,
-    // combined by u_b), then Hr = P^T T + C (k x k), symmetric.
+    // combined by u_b), then Hr = P^T T + C (k x k, symmetric), its lower triangle only: the
+    // only part the two-sided update below and the trailing Cholesky factor read.
     let t = &mut work.t[..m * k];
     for (t_col, col) in t.chunks_exact_mut(m).zip(columns) {
         let c3 = 3 * col.contact;
@@ -245,7 +246,6 @@ pub(super) fn solve_reduced(
             let tb = &t[b * m + c3..b * m + c3 + 3];
             let v = ca.u.x * tb[0] + ca.u.y * tb[1] + ca.u.z * tb[2];
             hr[a * k + b] = v;
-            hr[b * k + a] = v;
         }
         hr[a * k + a] += ca.curvature;
     }
@@ -347,10 +347,11 @@ pub(super) fn solve_reduced(
         *ri -= dot(row, &u);
     }
     y1.copy_from_slice(&u);
+    // The trailing block's lower triangle (the factorisation reads no other part).
     let l2 = &mut work.factor[..n2 * n2];
     for i in 0..n2 {
-        let row = &hr[(BASE_DOF + i) * k + BASE_DOF..(BASE_DOF + i + 1) * k];
-        l2[i * n2..(i + 1) * n2].copy_from_slice(row);
+        let row = &hr[(BASE_DOF + i) * k + BASE_DOF..(BASE_DOF + i) * k + BASE_DOF + i + 1];
+        l2[i * n2..i * n2 + i + 1].copy_from_slice(row);
     }
     for j in 0..n2 {
         let row_j = &mut l2[j * n2..(j + 1) * n2];
