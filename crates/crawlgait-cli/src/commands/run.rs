@@ -124,45 +124,53 @@ pub fn run(args: &RunCommand) -> Result<()> {
             search,
         )
     };
-    // With the distance searched: the chosen model, and the default distance's design (the
-    // reference the physics check plays beside it).
-    let (searched_model, mut reference_design, table, cost, outcome, search_record, searched_cycle) =
-        if search {
-            let cost_of =
-                |m: &CrawlModel, t: &TorqueTable| setup::cost_model_from(m, t, &settings.cost);
-            let inputs = elbow_search::Inputs {
-                model: &loaded.model,
-                interval: elbow_search::search_interval(&loaded.model, &grid)?,
-                grid: &grid,
-                statics: &statics,
-                cycle: &settings.cycle,
-                max_evaluations: settings.optimizer.max_evaluations,
-                cost: &cost_of,
-                design: &design_with,
-                quiet: false,
-            };
-            let elbow_search::Searched {
-                chosen,
-                default,
-                json,
-                text,
-            } = elbow_search::search(&inputs)?;
-            (
-                Some(chosen.model),
-                Some(default),
-                chosen.table,
-                chosen.cost,
-                chosen.outcome,
-                Some((json, text)),
-                chosen.checked,
-            )
-        } else {
-            let table = setup::build_table_with(&loaded.model, &grid, &statics, false)?;
-            let cost = setup::cost_model_from(&loaded.model, &table, &settings.cost)?;
-            let outcome = design_with(&cost, settings.optimizer.max_evaluations)?;
-            (None, None, table, cost, outcome, None, None)
+    // The chosen design (with the distance searched, the search's choice, and the default
+    // distance's design: the reference the physics check plays beside it).
+    let (chosen, mut reference_design, search_record) = if search {
+        let cost_of =
+            |m: &CrawlModel, t: &TorqueTable| setup::cost_model_from(m, t, &settings.cost);
+        let inputs = elbow_search::Inputs {
+            model: &loaded.model,
+            interval: elbow_search::search_interval(&loaded.model, &grid)?,
+            grid: &grid,
+            statics: &statics,
+            cycle: &settings.cycle,
+            max_evaluations: settings.optimizer.max_evaluations,
+            cost: &cost_of,
+            design: &design_with,
+            quiet: false,
         };
-    let model = searched_model.as_ref().unwrap_or(&loaded.model);
+        let elbow_search::Searched {
+            chosen,
+            default,
+            json,
+            text,
+        } = elbow_search::search(&inputs)?;
+        (chosen, Some(default), Some((json, text)))
+    } else {
+        let table = setup::build_table_with(&loaded.model, &grid, &statics, false)?;
+        let table_s = table_started.elapsed().as_secs_f64();
+        let cost = setup::cost_model_from(&loaded.model, &table, &settings.cost)?;
+        let outcome = design_with(&cost, settings.optimizer.max_evaluations)?;
+        let chosen = elbow_search::Design {
+            model: loaded.model.clone(),
+            table,
+            cost,
+            outcome,
+            table_s,
+            checked: None,
+        };
+        (chosen, None, None)
+    };
+    let elbow_search::Design {
+        model,
+        table,
+        cost,
+        outcome,
+        checked: searched_cycle,
+        ..
+    } = chosen;
+    let model = &model;
     let table_time = table_started.elapsed();
     super::table::write(&table, &dir.join("torque-table.csv"))?;
     super::table::write(&table, &dir.join("torque-table.bin"))?;
