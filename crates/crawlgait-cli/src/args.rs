@@ -66,6 +66,9 @@ pub struct FeasibilityArgs {
     /// The least feasible share of the suggested grid box (0 to 1, default 0.95).
     #[arg(long, value_name = "S", default_value_t = 0.95)]
     pub min_share: f64,
+    /// Map this toe-to-elbow distance only (m), instead of searching the most feasible one.
+    #[arg(long, value_name = "M")]
+    pub elbow_distance: Option<f64>,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -194,13 +197,15 @@ pub struct GaitArgs {
     /// Spline parameterization: seed12 (the seed's), code9 (the original code's) or spline.
     #[arg(long, default_value = "seed12")]
     pub parameterization: String,
-    /// alpha at the start of the closed-chain phase (deg). The seed's -30 deg puts the Nao's
-    /// AnklePitch beyond its limit for every (theta3, theta4) of the table: see the README.
-    #[arg(long, default_value_t = -45.0, allow_hyphen_values = true)]
-    pub alpha_start: f64,
-    /// alpha at the end (deg); the seed's -90 deg needs ElbowRoll beyond its -88.5 deg limit.
-    #[arg(long, default_value_t = -88.0, allow_hyphen_values = true)]
-    pub alpha_end: f64,
+    /// alpha at the start of the closed-chain phase (deg; default the profile's stroke: the
+    /// Nao's -45 deg, since the seed's -30 deg puts its AnklePitch beyond its limit for every
+    /// (theta3, theta4) of the table: see the README).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub alpha_start: Option<f64>,
+    /// alpha at the end (deg; default the profile's stroke: the Nao's -88 deg, since the seed's
+    /// -90 deg needs ElbowRoll beyond its -88.5 deg limit).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub alpha_end: Option<f64>,
     /// Duration T of the closed-chain phase (s).
     #[arg(long, default_value_t = 1.0)]
     pub duration: f64,

@@ -23,7 +23,8 @@ use anyhow::{Context, Result};
 use crawlgait_core::kinematics::crawl_model::{
     BodyClearance, CrawlModel, ElbowDistance, ElbowDistanceChoice,
 };
-use crawlgait_core::kinematics::profile::RobotProfile;
+use crawlgait_core::kinematics::feasibility::{FeasibilitySettings, feasibility};
+use crawlgait_core::kinematics::profile::{ProfileGrid, RobotProfile};
 use crawlgait_core::model::RobotModel;
 use serde_json::{Value, json};
 
@@ -245,6 +246,106 @@ pub fn body_clearance(model: &CrawlModel) -> Result<Option<BodyClearance>> {
         write_entry(CLEARANCE, &key, &value);
     }
     Ok(clearance)
+}
+
+/// Kind of the entries of a profile's grid from the feasibility map.
+const MAP_GRID: &str = "feasibility-grid";
+
+/// The grid spacing (deg) of the feasibility map that gives a profile without a `[grid]` its
+/// grid, stroke and elbow distance.
+pub const MAP_STEP_DEG: f64 = 5.0;
+
+/// The grid and stroke of `profile`, which has no `[grid]`, from the robot's feasibility map at
+/// [`MAP_STEP_DEG`] (at the `given` elbow distance, else at the most feasible one), with the
+/// map's `d_e` (m) (`given` when given); from the cache when it holds them, else mapped (seconds)
+/// and stored. Whether it was mapped now is the last value. The error says why no grid can be
+/// suggested: which joints leave their limits, which bodies enter the floor.
+pub fn map_grid(
+    robot: std::sync::Arc<RobotModel>,
+    profile: &RobotProfile,
+    given: Option<f64>,
+) -> Result<(ProfileGrid, f64, bool)> {
+    let key = key(&format!(
+        "{}\nfeasibility map at {MAP_STEP_DEG} deg, elbow distance {:?}",
+        key_material(&robot, profile, &ElbowDistance::Given(f64::NAN)),
+        given.map(f64::to_bits)
+    ));
+    if let Some((grid, d)) = read_entry(MAP_GRID, &key, map_grid_from_json) {
+        return Ok((grid, d, false));
+    }
+    let (model, _) = CrawlModel::new(
+        robot,
+        profile.clone(),
+        ElbowDistance::Given(given.unwrap_or(0.1)),
+    )?;
+    let settings = FeasibilitySettings {
+        step: crawlgait_core::units::deg_to_rad(MAP_STEP_DEG),
+        elbow_distance_m: given,
+        ..Default::default()
+    };
+    let map = feasibility(&model, &settings)?;
+    let Some((grid, d)) = map.suggested_profile_grid() else {
+        let at = given.map_or("at any scanned toe-to-elbow distance".to_string(), |d| {
+            format!("at the toe-to-elbow distance {d} m")
+        });
+        let what = match map.suggested_flags() {
+            Some(flags) => format!(
+                "its feasible poses span a single alpha ({flags}), so there is no stroke to \
+                 optimize"
+            ),
+            None => format!(
+                "no pose is feasible {at}:\n{}",
+                crate::commands::feasibility_reasons(&map).trim_end()
+            ),
+        };
+        anyhow::bail!(
+            "profile {:?} has no [grid], and the robot's feasibility map at {MAP_STEP_DEG} deg \
+             suggests none: {what} (`crawlgait feasibility` maps it; give --theta3, --theta4, \
+             --alpha, --alpha-start and --alpha-end, or a [grid] in the profile)",
+            profile.name
+        );
+    };
+    write_entry(MAP_GRID, &key, &map_grid_to_json(&key, &grid, d));
+    Ok((grid, d, true))
+}
+
+fn map_grid_to_json(key: &str, grid: &ProfileGrid, d: f64) -> Value {
+    let all: Vec<String> = grid
+        .theta3_deg
+        .iter()
+        .chain(&grid.theta4_deg)
+        .chain(&grid.alpha_deg)
+        .chain(&grid.stroke_alpha_deg)
+        .map(|&v| bits(v))
+        .collect();
+    json!({
+        "format": FORMAT,
+        "key": key,
+        "grid_deg_bits": all,
+        "elbow_distance_m_bits": bits(d),
+    })
+}
+
+fn map_grid_from_json(key: &str, value: &Value) -> Option<(ProfileGrid, f64)> {
+    if value["format"] != FORMAT || value["key"] != key {
+        return None;
+    }
+    let v: Vec<f64> = value["grid_deg_bits"]
+        .as_array()?
+        .iter()
+        .map(from_bits)
+        .collect::<Option<_>>()?;
+    if v.len() != 11 {
+        return None;
+    }
+    let grid = ProfileGrid {
+        theta3_deg: [v[0], v[1], v[2]],
+        theta4_deg: [v[3], v[4], v[5]],
+        alpha_deg: [v[6], v[7], v[8]],
+        stroke_alpha_deg: [v[9], v[10]],
+    };
+    grid.validate().ok()?;
+    Some((grid, from_bits(&value["elbow_distance_m_bits"])?))
 }
 
 #[cfg(test)]

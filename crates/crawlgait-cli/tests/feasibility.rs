@@ -150,4 +150,112 @@ fn romeo_poses_and_builds_a_table_with_its_drafted_profile() {
     ]);
     let out = succeed(&args);
     assert!(out.contains("ok 30, infeasible 0, unreachable 0"), "{out}");
+    // Without flags, its own map's grid and d_e (issue #14 item 5): every pose solves.
+    let mut args = vec!["table"];
+    args.extend(robot);
+    args.extend(["--out", s(&table)]);
+    let output = run(&args);
+    let (out, err) = (stdout(&output), stderr(&output));
+    assert!(output.status.success(), "{err}");
+    assert!(err.contains("has no [grid]"), "{err}");
+    assert!(out.contains("infeasible 0, unreachable 0"), "{out}");
+}
+
+/// Issue #14 item 5: a profile without a `[grid]` gets its grid, stroke and d_e from the robot's
+/// own feasibility map. The Nao's profile with its `[grid]` removed, at a given d_e: `table`
+/// builds the grid that `feasibility --elbow-distance` suggests, says so in a note, and reads it
+/// from the cache the second time; flags still override each axis.
+#[test]
+fn a_profile_without_a_grid_gets_the_one_its_feasibility_map_suggests() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("profile-without-grid");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../crawlgait-core/profiles/nao.toml"
+    ))
+    .unwrap();
+    let start = text.find("[grid]").unwrap();
+    let end = start + text[start..].find("stroke_alpha_deg").unwrap();
+    let end = end + text[end..].find('\n').unwrap() + 1;
+    let without = format!("{}{}", &text[..start], &text[end..]);
+    assert!(!without.contains("[grid]"));
+    let profile = dir.join("nao-without-grid.toml");
+    std::fs::write(&profile, without).unwrap();
+    // A cache of this test's own, so that the first run maps.
+    let cache = dir.join("cache");
+    let _ = std::fs::remove_dir_all(&cache);
+    let map = json(&succeed(&[
+        "feasibility",
+        "--profile",
+        s(&profile),
+        "--elbow-distance",
+        "0.4",
+        "--json",
+    ]));
+    let suggestion = &map["suggestion"];
+    let count = |axis: &str| {
+        let a = &suggestion[axis];
+        ((number(&a["max"]) - number(&a["min"])) / number(&a["step"])).round() as usize + 1
+    };
+    let poses = count("theta3_deg") * count("theta4_deg") * count("alpha_deg");
+    assert_eq!(Some(poses as u64), suggestion["poses"].as_u64());
+    let table = |extra: &[&str]| {
+        let out = dir.join("t.bin");
+        let mut args = vec![
+            "table",
+            "--profile",
+            s(&profile),
+            "--elbow-distance",
+            "0.4",
+            "--out",
+            s(&out),
+        ];
+        args.extend(extra);
+        let output = std::process::Command::new(BIN)
+            .env("CRAWLGAIT_CACHE_DIR", &cache)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{}", stderr(&output));
+        (stdout(&output), stderr(&output))
+    };
+    let (out, err) = table(&[]);
+    assert!(
+        out.contains(&format!("torque table: {poses} poses")),
+        "{out}"
+    );
+    let flags = suggestion["flags"].as_str().unwrap();
+    let theta3 = flags.split_whitespace().nth(1).unwrap();
+    assert!(
+        err.contains("has no [grid]") && err.contains("mapped now"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("--theta3 {theta3}")),
+        "{err}\n{flags}"
+    );
+    let (again, err) = table(&[]);
+    assert!(err.contains("from the cache"), "{err}");
+    assert_eq!(
+        again.lines().next().map(|l| l.split(" in ").next()),
+        out.lines().next().map(|l| l.split(" in ").next())
+    );
+    // A flag overrides its axis only.
+    let (one, _) = table(&["--alpha", "-60:-60:5"]);
+    let expected = poses / count("alpha_deg");
+    assert!(
+        one.contains(&format!("torque table: {expected} poses")),
+        "{one}"
+    );
+}
+
+/// A map that suggests no grid says which joints and bodies fail, with pose counts.
+#[test]
+fn a_map_with_no_feasible_pose_names_the_joints_and_bodies_that_fail() {
+    let out = succeed(&["feasibility", "--elbow-distance", "0.2", "--step", "10"]);
+    assert!(out.contains("no pose is feasible"), "{out}");
+    assert!(
+        out.contains("a joint furthest beyond its limits:") && out.contains(" poses"),
+        "{out}"
+    );
 }

@@ -5,7 +5,9 @@ use std::fmt::Write;
 
 use anyhow::{Context, Result, bail};
 use crawlgait_core::kinematics::crawl_model::{CrawlModel, ElbowDistance};
-use crawlgait_core::kinematics::feasibility::{Feasibility, FeasibilitySettings, feasibility};
+use crawlgait_core::kinematics::feasibility::{
+    ElbowDistanceScan, Feasibility, FeasibilitySettings, feasibility,
+};
 use crawlgait_core::kinematics::profile::RobotProfile;
 use crawlgait_core::units::{deg_to_rad, rad_to_deg};
 use serde_json::json;
@@ -17,7 +19,9 @@ pub fn run(args: &FeasibilityArgs) -> Result<()> {
     let settings = FeasibilitySettings {
         step: deg_to_rad(crawlgait_core::error::ensure_finite("--step", args.step)?),
         min_share: crawlgait_core::error::ensure_finite("--min-share", args.min_share)?,
+        elbow_distance_m: args.elbow_distance,
     };
+    super::validate_elbow_distance(args.elbow_distance)?;
     let model = crawl_model(args)?;
     let map = feasibility(&model, &settings).context("mapping the closed chain's feasibility")?;
     let text = if args.json {
@@ -132,6 +136,38 @@ fn as_text(model: &CrawlModel, map: &Feasibility) -> String {
                 )
             };
             let _ = writeln!(out, "\nno pose is feasible at any scanned distance: {why}");
+            let _ = write!(out, "{}", reasons(map));
+        }
+    }
+    out
+}
+
+/// Which joints and bodies fail the poses, over every scanned distance: the three most
+/// frequent of each, e.g. `  beyond its limits: LElbowRoll in 812 poses, ...`.
+pub fn reasons(map: &Feasibility) -> String {
+    let mut out = String::new();
+    for (what, pick) in [
+        (
+            "a joint furthest beyond its limits",
+            (|s| &s.limit_joints) as fn(&ElbowDistanceScan) -> &Vec<(String, usize)>,
+        ),
+        ("the body lowest in the floor", |s| &s.floor_bodies),
+    ] {
+        let mut total = std::collections::BTreeMap::<&str, usize>::new();
+        for scan in &map.scans {
+            for (name, n) in pick(scan) {
+                *total.entry(name.as_str()).or_insert(0) += n;
+            }
+        }
+        let mut total: Vec<(&str, usize)> = total.into_iter().collect();
+        total.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(b.0)));
+        if !total.is_empty() {
+            let top: Vec<String> = total
+                .iter()
+                .take(3)
+                .map(|(name, n)| format!("{name} in {n} poses"))
+                .collect();
+            let _ = writeln!(out, "  {what}: {}", top.join(", "));
         }
     }
     out
@@ -152,6 +188,8 @@ fn as_json(model: &CrawlModel, map: &Feasibility) -> serde_json::Value {
             "beyond_limits": s.beyond_limits,
             "in_floor": s.in_floor,
             "unsolved": s.unsolved,
+            "beyond_limits_by_joint": s.limit_joints.iter().map(|(n, c)| json!({"joint": n, "poses": c})).collect::<Vec<_>>(),
+            "in_floor_by_body": s.floor_bodies.iter().map(|(n, c)| json!({"body": n, "poses": c})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "suggestion": map.suggested_ranges().zip(map.suggestion).map(|(r, (grid, share))| json!({
             "elbow_distance_m": map.best.map(|i| map.scans[i].elbow_distance_m),

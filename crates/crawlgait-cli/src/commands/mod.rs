@@ -4,6 +4,7 @@
 mod bench;
 mod elbow_search;
 mod feasibility;
+pub use feasibility::reasons as feasibility_reasons;
 pub mod gait;
 mod optimize;
 mod pose;
@@ -90,6 +91,9 @@ pub struct LoadedCrawlModel {
     pub robot_spec: String,
     /// --profile as used (`nao` when defaulted).
     pub profile_spec: String,
+    /// Whether the distance is the one the robot's feasibility map suggested (a profile without
+    /// a `[grid]`, no --elbow-distance).
+    pub elbow_distance_from_map: bool,
 }
 
 impl LoadedCrawlModel {
@@ -105,6 +109,11 @@ impl LoadedCrawlModel {
     /// Where the default elbow distance came from, in words (empty when it was given): the joint
     /// interval, and the body clearance over the grid it was chosen for.
     pub fn elbow_distance_note(&self) -> String {
+        if self.elbow_distance_from_map {
+            return "the most feasible of the robot's feasibility map, its profile having no \
+                    [grid]"
+                .to_string();
+        }
         let (Some((lo, hi)), Some((choice, _))) = (
             self.reachable_elbow_distance,
             &self.model.elbow_distance_choice,
@@ -179,6 +188,39 @@ pub fn is_embedded_robot(spec: &str) -> bool {
         .any(|name| spec.eq_ignore_ascii_case(name))
 }
 
+/// Says on standard error where a profile without a `[grid]` got its grid, stroke and `d_e`.
+fn note_map_grid(
+    profile_spec: &str,
+    grid: &crawlgait_core::kinematics::profile::ProfileGrid,
+    d: f64,
+    given: bool,
+    mapped: bool,
+) {
+    let axis = |[lo, hi, step]: [f64; 3]| format!("{lo}:{hi}:{step}");
+    eprintln!(
+        "note: profile {profile_spec} has no [grid]: the robot's feasibility map at {} deg{} \
+         gives --theta3 {} --theta4 {} --alpha {}, the stroke --alpha-start {} --alpha-end {}{} \
+         (flags override each; {})",
+        crate::elbow_distance_cache::MAP_STEP_DEG,
+        if given { " at the given d_e" } else { "" },
+        axis(grid.theta3_deg),
+        axis(grid.theta4_deg),
+        axis(grid.alpha_deg),
+        grid.stroke_alpha_deg[0],
+        grid.stroke_alpha_deg[1],
+        if given {
+            String::new()
+        } else {
+            format!(" and --elbow-distance {d}")
+        },
+        if mapped {
+            "mapped now, cached"
+        } else {
+            "from the cache"
+        }
+    );
+}
+
 /// Checks --elbow-distance before any work: finite and positive (metres).
 pub(crate) fn validate_elbow_distance(elbow_distance: Option<f64>) -> Result<()> {
     if let Some(d) = elbow_distance {
@@ -237,20 +279,37 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
         RobotProfile::load(&profile_spec)
             .with_context(|| format!("loading profile {profile_spec:?}"))?
     };
-    let result = match given {
-        Some(d) => CrawlModel::new(robot.clone(), profile.clone(), ElbowDistance::Given(d)),
-        None => crate::elbow_distance_cache::default_model(
-            robot.clone(),
-            profile.clone(),
-            ElbowDistance::table1(),
-        ),
-    };
     let context =
         || format!("setting up robot {robot_spec:?} with profile {profile_spec:?} for the crawl");
+    // A profile without a [grid] gets one (and its stroke, and the default d_e) from the robot's
+    // feasibility map; the model then carries it in its profile for the table and the cost.
+    let mut profile = profile;
+    let mut map_distance = None;
+    if profile.grid.is_none() {
+        match crate::elbow_distance_cache::map_grid(robot.clone(), &profile, given) {
+            Ok((grid, d, mapped)) => {
+                note_map_grid(&profile_spec, &grid, d, given.is_some(), mapped);
+                profile.grid = Some(grid);
+                map_distance = Some(d);
+            }
+            // With d_e given, a pose or a motion needs no grid: only the commands that do
+            // (table, optimize, run) refuse it, with this reason ([`setup::default_grid`]).
+            Err(e) if given.is_some() => eprintln!("note: {e:#}"),
+            Err(e) => return Err(e).with_context(context),
+        }
+    }
+    let result = match (given.or(map_distance), &profile.grid) {
+        (Some(d), _) => CrawlModel::new(robot.clone(), profile.clone(), ElbowDistance::Given(d)),
+        (None, grid) => crate::elbow_distance_cache::default_model(
+            robot.clone(),
+            profile.clone(),
+            grid.map_or(ElbowDistance::table1(), |g| g.elbow_distance()),
+        ),
+    };
     let (model, reachable_elbow_distance) = match result {
         Ok(built) => built,
-        // The default distance is set by the Nao's Table 1 grid: for a robot that cannot reach
-        // it, say which flags to give and to what, from the robot's own feasibility map.
+        // The default distance is set by the profile's grid (the Nao's: Table 1): for a robot
+        // that cannot reach it, say which flags to give and to what, from its own map.
         Err(e @ crawlgait_core::Error::GridUnreachable { .. }) => {
             let suggestion = CrawlModel::new(robot, profile, ElbowDistance::Given(0.1))
                 .and_then(|(m, _)| {
@@ -265,12 +324,12 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
                 .and_then(|map| map.suggested_flags());
             let hint = match suggestion {
                 Some(flags) => format!(
-                    "the default toe-to-elbow distance is set by the seed's Table 1 grid (the \
-                     Nao's), which this robot cannot reach with one distance; its own \
+                    "the default toe-to-elbow distance is set by the profile's [grid] (the \
+                     Nao's: the seed's Table 1), which this robot cannot reach with one distance; its own \
                      feasibility map at 10 deg (`crawlgait feasibility` for a finer one) suggests: {flags}"
                 ),
-                None => "the default toe-to-elbow distance is set by the seed's Table 1 grid (the \
-                         Nao's), which this robot cannot reach, and `crawlgait feasibility` finds \
+                None => "the default toe-to-elbow distance is set by the profile's [grid] (the \
+                         Nao's: the seed's Table 1), which this robot cannot reach, and `crawlgait feasibility` finds \
                          no feasible pose at any distance"
                     .to_string(),
             };
@@ -284,6 +343,7 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
             reachable_elbow_distance,
             robot_spec,
             profile_spec,
+            elbow_distance_from_map: given.is_none() && map_distance.is_some(),
         },
         search,
     ))

@@ -258,7 +258,7 @@ pub fn run(args: &OptimizeCommand) -> Result<()> {
                  --table-file (give --elbow-distance in metres with a table file)"
             );
         }
-        let grid = setup::grid(&args.table)?;
+        let grid = setup::grid(&args.table, &loaded.model)?;
         let statics = setup::statics_settings(&loaded.model, &args.table)?;
         let cycle = crawlgait_core::gait::cycle::CycleSettings::default();
         let cost_of = |m: &CrawlModel, t: &TorqueTable| setup::cost_model(m, t, &args.gait);

@@ -147,6 +147,7 @@ pub fn pose_fields(model: &CrawlModel, pose: &CrawlPose) -> Value {
         "hip_height_m": pose.hip_height,
         "highest_point_m": pose.highest_point,
         "lowest_point_m": pose.lowest_point,
+        "lowest_body": robot_body_name(model, pose.lowest_body),
         "limit_violations": pose.limit_violations,
     })
 }
@@ -230,7 +231,12 @@ fn pose_text(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> String {
     let _ = writeln!(s, "centre of mass: {} m", triple(&pose.center_of_mass));
     let _ = writeln!(s, "hip height:     {:.6} m", pose.hip_height);
     let _ = writeln!(s, "highest point:  {:.6} m", pose.highest_point);
-    let _ = writeln!(s, "lowest point:   {:.6} m", pose.lowest_point);
+    let _ = writeln!(
+        s,
+        "lowest point:   {:.6} m ({})",
+        pose.lowest_point,
+        robot_body_name(model, pose.lowest_body)
+    );
     if pose.limit_violations.is_empty() {
         let _ = writeln!(s, "limit violations: none");
     } else {
@@ -267,4 +273,13 @@ fn side_view(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> SideView {
         alpha: pose.parameters[2],
         elbow_distance: loaded.elbow_distance(),
     }
+}
+
+/// The name of model body `b`.
+fn robot_body_name(model: &CrawlModel, b: usize) -> &str {
+    model
+        .robot
+        .bodies()
+        .get(b)
+        .map_or("", |body| body.name.as_str())
 }

@@ -44,17 +44,67 @@ fn absolute_if_file(spec: &str) -> String {
     spec.to_string()
 }
 
+/// The grid axes and the stroke ends that neither the file nor a flag set become the profile's
+/// (for a profile without a `[grid]`, the one its feasibility map gave it when it was loaded),
+/// so that `settings.toml` records them.
+fn profile_defaults(
+    resolved: &mut Resolved,
+    model: &crawlgait_core::kinematics::crawl_model::CrawlModel,
+) -> Result<()> {
+    let unset = |key: &str| {
+        !resolved.origins.flag_keys.contains(key) && !resolved.origins.file_keys.contains(key)
+    };
+    let Some(grid) = model.profile.grid else {
+        let keys = [
+            "grid.theta3_deg",
+            "grid.theta4_deg",
+            "grid.alpha_deg",
+            "cost.alpha_start_deg",
+            "cost.alpha_end_deg",
+        ];
+        if keys.iter().any(|k| unset(k)) {
+            setup::default_grid(model)?;
+        }
+        return Ok(());
+    };
+    let axis = |[min, max, step]: [f64; 3]| crate::config::AxisDeg { min, max, step };
+    let (t3, t4, a, start, end) = (
+        unset("grid.theta3_deg"),
+        unset("grid.theta4_deg"),
+        unset("grid.alpha_deg"),
+        unset("cost.alpha_start_deg"),
+        unset("cost.alpha_end_deg"),
+    );
+    let c = &mut resolved.config;
+    if t3 {
+        c.grid.theta3_deg = axis(grid.theta3_deg);
+    }
+    if t4 {
+        c.grid.theta4_deg = axis(grid.theta4_deg);
+    }
+    if a {
+        c.grid.alpha_deg = axis(grid.alpha_deg);
+    }
+    if start {
+        c.cost.alpha_start_deg = grid.stroke_alpha_deg[0];
+    }
+    if end {
+        c.cost.alpha_end_deg = grid.stroke_alpha_deg[1];
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: &RunCommand) -> Result<()> {
     let started = Instant::now();
-    let resolved: Resolved = resolve(args)?;
-    let settings = &resolved.config;
+    let mut resolved: Resolved = resolve(args)?;
     let dir = match &args.out {
         Some(d) => d.clone(),
         None => new_output_folder()?,
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating the output folder {dir:?}"))?;
     // `run` searches the distance unless told otherwise.
+    let settings = &resolved.config;
     let choice = CrawlModelChoice {
         robot: RobotChoice {
             robot: settings.robot.robot.clone(),
@@ -78,6 +128,8 @@ pub fn run(args: &RunCommand) -> Result<()> {
             resolved.origins.of("robot.elbow_distance_m")
         )
     })?;
+    profile_defaults(&mut resolved, &loaded.model)?;
+    let settings = &resolved.config;
     let grid = settings.grid()?;
     let statics = setup::statics_settings_from(
         &loaded.model,

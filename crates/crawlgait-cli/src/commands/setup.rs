@@ -29,9 +29,16 @@ pub fn axis(name: &str, spec: &str) -> Result<GridAxis> {
     Ok(AxisDeg::parse_flag(&format!("--{name}"), spec)?.to_axis(name)?)
 }
 
-/// The grid from `--theta3`, `--theta4`, `--alpha` (degrees), Table 1 by default.
-pub fn grid(args: &TableArgs) -> Result<Grid3> {
-    let default = Grid3::table1();
+/// The grid from `--theta3`, `--theta4`, `--alpha` (degrees); each axis not given is the
+/// profile's (the Nao's: the seed's Table 1; a profile without a `[grid]` has the one its
+/// feasibility map gave it when the model was loaded), Table 1 for a profile with none.
+pub fn grid(args: &TableArgs, model: &CrawlModel) -> Result<Grid3> {
+    let all_given = args.theta3.is_some() && args.theta4.is_some() && args.alpha.is_some();
+    let default = if all_given {
+        Grid3::table1()
+    } else {
+        default_grid(model)?
+    };
     let t3 = args
         .theta3
         .as_deref()
@@ -51,6 +58,28 @@ pub fn grid(args: &TableArgs) -> Result<Grid3> {
         .transpose()?
         .unwrap_or(default.alpha);
     Ok(Grid3::new(t3, t4, a))
+}
+
+/// The model's profile grid. A profile loaded without a `[grid]` has the one its feasibility
+/// map gave it; where the map suggested none (the note said why), there is no default.
+pub fn default_grid(model: &CrawlModel) -> Result<Grid3> {
+    profile_grid(model)?.grid3().context("the profile's [grid]")
+}
+
+fn profile_grid(model: &CrawlModel) -> Result<crawlgait_core::kinematics::profile::ProfileGrid> {
+    model.profile.grid.with_context(|| {
+        format!(
+            "profile {:?} has no [grid] and the robot's feasibility map suggested none at this \
+             toe-to-elbow distance (the note above says why): give --theta3, --theta4 and \
+             --alpha (and --alpha-start, --alpha-end for a gait)",
+            model.profile.name
+        )
+    })
+}
+
+/// The model's profile stroke: alpha at its start and end (deg).
+pub fn default_stroke_deg(model: &CrawlModel) -> Result<[f64; 2]> {
+    Ok(profile_grid(model)?.stroke_alpha_deg)
 }
 
 /// The statics settings from `--friction` and `--weights`.
@@ -90,7 +119,7 @@ pub fn statics_settings_from(
 
 /// Builds our table with a progress bar.
 pub fn build_table(model: &CrawlModel, args: &TableArgs, quiet: bool) -> Result<TorqueTable> {
-    let grid = grid(args)?;
+    let grid = grid(args, model)?;
     let settings = statics_settings(model, args)?;
     build_table_with(model, &grid, &settings, quiet)
 }
@@ -158,8 +187,14 @@ pub fn cost_model(model: &CrawlModel, table: &TorqueTable, args: &GaitArgs) -> R
     };
     let section = CostSection {
         parameterization: args.parameterization.clone(),
-        alpha_start_deg: args.alpha_start,
-        alpha_end_deg: args.alpha_end,
+        alpha_start_deg: match args.alpha_start {
+            Some(a) => a,
+            None => default_stroke_deg(model)?[0],
+        },
+        alpha_end_deg: match args.alpha_end {
+            Some(a) => a,
+            None => default_stroke_deg(model)?[1],
+        },
         duration_s: args.duration,
         samples: args.samples,
         knots: args.knots,

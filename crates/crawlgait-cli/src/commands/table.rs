@@ -44,9 +44,12 @@ pub fn run(args: &TableCommand) -> Result<()> {
     print!("  elbow distance d_e = {:.4} m", model.chain.elbow_distance);
     match interval {
         Some((lo, hi)) => println!(
-            " (middle of [{lo:.4}, {hi:.4}] m, where every Table 1 pose closes with its joints \
-             above the floor; `crawlgait pose` gives the body's clearance)"
+            " (middle of [{lo:.4}, {hi:.4}] m, where every pose of the profile's grid closes with \
+             its joints above the floor; `crawlgait pose` gives the body's clearance)"
         ),
+        None if args.model.elbow_distance.is_none() => {
+            println!(" (the most feasible of the robot's feasibility map: see the note)")
+        }
         None => println!(" (given)"),
     }
     println!("  written to {}", args.out.display());

@@ -238,7 +238,9 @@ fn cross_optimization(model: &CrawlModel, ta: &TorqueTable, tb: &TorqueTable) ->
         t,
         "\nthe optima of the two tables (seed12, alpha {} to {} deg, CMA-ES seed 1, {} \
          evaluations each; torque cost N^2 m^2 s, violation s)",
-        gait.alpha_start, gait.alpha_end, CROSS_EVALUATIONS
+        cost_a.stroke_alpha_deg()[0],
+        cost_a.stroke_alpha_deg()[1],
+        CROSS_EVALUATIONS
     );
     let _ = writeln!(t, "{:<14} {:>22} {:>22}", "gait", "on A", "on B");
     for (name, (ca, va), (cb, vb)) in [("optimum of A", aa, ab), ("optimum of B", ba, bb)] {

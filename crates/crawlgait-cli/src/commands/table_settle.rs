@@ -23,7 +23,7 @@ fn median(values: &mut [f64]) -> f64 {
 
 /// Runs `table --method settle`.
 pub fn run(args: &TableCommand, model: &CrawlModel) -> Result<()> {
-    let grid = setup::grid(&args.table)?;
+    let grid = setup::grid(&args.table, model)?;
     let mut settings = SimSettings::default();
     if let Some(mu) = args.table.friction {
         settings.friction = mu;

@@ -341,7 +341,7 @@ impl CostModel {
                     } else {
                         f64::NEG_INFINITY
                     },
-                    -INDICATOR_TOLERANCE,
+                    -crate::kinematics::feasibility::FLOOR_TOLERANCE_M,
                     f64::NEG_INFINITY,
                 ],
             },
@@ -392,6 +392,17 @@ impl CostModel {
     /// Sample times (s).
     pub fn times(&self) -> &[f64] {
         &self.times
+    }
+}
+
+impl CostModel {
+    /// The stroke's alpha at its start and end (deg), as the parameterization has them.
+    pub fn stroke_alpha_deg(&self) -> [f64; 2] {
+        let (start, end) = alpha_ends(&self.parameterization);
+        [
+            crate::units::rad_to_deg(start),
+            crate::units::rad_to_deg(end),
+        ]
     }
 }
 
@@ -504,7 +515,7 @@ impl CostModel {
             }
             if pose
                 .lowest_body_point_m
-                .is_some_and(|h| h < -INDICATOR_TOLERANCE)
+                .is_some_and(|h| h < -crate::kinematics::feasibility::FLOOR_TOLERANCE_M)
             {
                 v.body_in_floor_s += weight;
             }

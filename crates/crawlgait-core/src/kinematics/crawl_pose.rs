@@ -50,6 +50,8 @@ pub struct CrawlPose {
     pub highest_point: f64,
     /// Lowest point of the collision shapes (m); below zero means the body is in the floor.
     pub lowest_point: f64,
+    /// The body whose collision shape is lowest (model body index).
+    pub lowest_body: usize,
     /// Joints beyond their URDF limits (names).
     pub limit_violations: Vec<String>,
 }
@@ -276,6 +278,23 @@ pub fn collision_height_range_of(
     (low, high)
 }
 
+/// The body whose collision shape reaches lowest, after forward kinematics (the first of equals;
+/// body 0 when the robot has no shape).
+pub fn lowest_collision_body(robot: &RobotModel, ws: &Workspace) -> usize {
+    let mut low = f64::INFINITY;
+    let mut body = 0;
+    for c in robot.collisions() {
+        let placement = ws.body_placements[c.body] * c.placement;
+        let bottom = placement.translation.vector.z
+            - shape_half_height(c.shape, placement.rotation.matrix());
+        if bottom < low {
+            low = bottom;
+            body = c.body;
+        }
+    }
+    body
+}
+
 /// Lowest and highest world z of all collision shapes, after forward kinematics.
 pub fn collision_height_range(robot: &RobotModel, ws: &Workspace) -> (f64, f64) {
     collision_height_range_of(robot, ws, |_| true)
@@ -351,5 +370,6 @@ pub fn closed_chain_pose(
         hip_height,
         highest_point,
         lowest_point,
+        lowest_body: lowest_collision_body(&model.robot, ws),
     })
 }

@@ -19,7 +19,8 @@
 use rayon::prelude::*;
 
 use super::crawl_model::CrawlModel;
-use super::crawl_pose::{LIMIT_TOLERANCE, closed_chain_pose};
+use super::crawl_pose::{LIMIT_TOLERANCE, closed_chain_pose, limit_excess};
+use super::profile::ProfileGrid;
 use crate::units::{deg_to_rad, rad_to_deg};
 use crate::{Error, Result};
 
@@ -30,7 +31,10 @@ pub const ELBOW_CANDIDATES: usize = 16;
 /// spacing each time: 16 candidates then 4 rounds resolve d_e to about 2 mm on the Nao).
 pub const REFINEMENTS: usize = 4;
 
-/// A collision shape this far below the floor (m) still counts as clear of it.
+/// A collision shape this far below the floor (m) still counts as clear of it, here and in the
+/// cost's body-in-floor indicator ([`crate::gait::cost`]): the shapes are primitives bounding the
+/// links (or their meshes), and a forearm's shape may reach a few micrometres below the contact
+/// line its profile radius puts on the floor (Romeo's drafted forearms: 33 um).
 pub const FLOOR_TOLERANCE_M: f64 = 1e-3;
 
 /// The scan's settings.
@@ -40,6 +44,8 @@ pub struct FeasibilitySettings {
     pub step: f64,
     /// The least feasible share of the suggested grid box (0..=1).
     pub min_share: f64,
+    /// Scan this toe-to-elbow distance (m) only, instead of searching one.
+    pub elbow_distance_m: Option<f64>,
 }
 
 impl Default for FeasibilitySettings {
@@ -47,6 +53,7 @@ impl Default for FeasibilitySettings {
         Self {
             step: deg_to_rad(5.0),
             min_share: 0.95,
+            elbow_distance_m: None,
         }
     }
 }
@@ -91,6 +98,12 @@ pub struct ElbowDistanceScan {
     pub in_floor: usize,
     /// ... or no full-body solution (the arms cannot reach).
     pub unsolved: usize,
+    /// Of the poses beyond their limits, how many each joint is furthest beyond (joint name,
+    /// poses), most first.
+    pub limit_joints: Vec<(String, usize)>,
+    /// Of the poses in the floor, how many each body reaches lowest in (body name, poses), most
+    /// first.
+    pub floor_bodies: Vec<(String, usize)>,
 }
 
 /// The map and its suggestion.
@@ -121,6 +134,28 @@ impl Feasibility {
             };
             (values[grid.index[a][0]], values[grid.index[a][1]], step)
         }))
+    }
+
+    /// The suggestion as a profile's grid (degrees, rounded to 1e-6) with its stroke from the
+    /// grid's highest alpha to its lowest, and the suggested `d_e` (m); `None` without a
+    /// suggestion, or when its alpha axis holds one value (no stroke).
+    pub fn suggested_profile_grid(&self) -> Option<(ProfileGrid, f64)> {
+        let r = self.suggested_ranges()?;
+        let d = self.scans[self.best?].elbow_distance_m;
+        let axis = |(lo, hi, step): (f64, f64, f64)| [deg(lo), deg(hi), deg(step)];
+        let alpha = axis(r[2]);
+        if alpha[1] <= alpha[0] {
+            return None;
+        }
+        Some((
+            ProfileGrid {
+                theta3_deg: axis(r[0]),
+                theta4_deg: axis(r[1]),
+                alpha_deg: alpha,
+                stroke_alpha_deg: [alpha[1], alpha[0]],
+            },
+            d,
+        ))
     }
 
     /// The suggestion as command-line flags (degrees, metres), e.g.
@@ -173,9 +208,25 @@ fn planar_range(model: &CrawlModel, i: usize) -> (f64, f64) {
 enum Outcome {
     Feasible,
     PlanarFails,
-    BeyondLimits,
-    InFloor,
+    /// With the joint furthest beyond its limits.
+    BeyondLimits(usize),
+    /// With the body whose shape reaches lowest.
+    InFloor(usize),
     Unsolved,
+}
+
+/// `(name, count)` of each index among `indices`, most first (ties by name).
+fn tally(
+    indices: impl Iterator<Item = usize>,
+    name: impl Fn(usize) -> String,
+) -> Vec<(String, usize)> {
+    let mut counts = std::collections::BTreeMap::new();
+    for i in indices {
+        *counts.entry(i).or_insert(0usize) += 1;
+    }
+    let mut out: Vec<(String, usize)> = counts.into_iter().map(|(i, n)| (name(i), n)).collect();
+    out.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    out
 }
 
 fn outcome(model: &CrawlModel, ws: &mut crate::model::Workspace, p: [f64; 3]) -> Outcome {
@@ -185,14 +236,13 @@ fn outcome(model: &CrawlModel, ws: &mut crate::model::Workspace, p: [f64; 3]) ->
     match closed_chain_pose(model, ws, p, 0.0) {
         Err(_) => Outcome::Unsolved,
         Ok(pose) => {
-            if !model
-                .robot
-                .limit_violations(&pose.q, LIMIT_TOLERANCE)
-                .is_empty()
-            {
-                Outcome::BeyondLimits
+            let worst = (0..pose.q.len())
+                .map(|j| (limit_excess(&model.robot, j, pose.q[j]), j))
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((_, j)) = worst.filter(|(e, _)| *e > LIMIT_TOLERANCE) {
+                Outcome::BeyondLimits(j)
             } else if pose.lowest_point < -FLOOR_TOLERANCE_M {
-                Outcome::InFloor
+                Outcome::InFloor(pose.lowest_body)
             } else {
                 Outcome::Feasible
             }
@@ -258,13 +308,29 @@ pub fn feasibility(model: &CrawlModel, settings: &FeasibilitySettings) -> Result
             .map_init(|| at.workspace(), |ws, &p| outcome(&at, ws, p))
             .collect();
         let count = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count();
+        let limit_joints = tally(
+            outcomes.iter().filter_map(|o| match o {
+                Outcome::BeyondLimits(j) => Some(*j),
+                _ => None,
+            }),
+            |j| model.robot.joints()[j].name.clone(),
+        );
+        let floor_bodies = tally(
+            outcomes.iter().filter_map(|o| match o {
+                Outcome::InFloor(b) => Some(*b),
+                _ => None,
+            }),
+            |b| model.robot.bodies()[b].name.clone(),
+        );
         Ok((
             ElbowDistanceScan {
                 elbow_distance_m: d,
                 feasible: count(Outcome::Feasible),
-                beyond_limits: count(Outcome::BeyondLimits),
-                in_floor: count(Outcome::InFloor),
+                beyond_limits: limit_joints.iter().map(|(_, n)| n).sum(),
+                in_floor: floor_bodies.iter().map(|(_, n)| n).sum(),
                 unsolved: count(Outcome::Unsolved),
+                limit_joints,
+                floor_bodies,
             },
             outcomes.iter().map(|&o| o == Outcome::Feasible).collect(),
         ))
@@ -273,9 +339,23 @@ pub fn feasibility(model: &CrawlModel, settings: &FeasibilitySettings) -> Result
     // one at halving spacings, REFINEMENTS times.
     let spacing = reach / (ELBOW_CANDIDATES + 1) as f64;
     let mm = |d: f64| (d * 1000.0).round() / 1000.0;
-    let mut scans: Vec<(ElbowDistanceScan, Vec<bool>)> = (1..=ELBOW_CANDIDATES)
-        .map(|k| scan(mm(spacing * k as f64)))
-        .collect::<Result<_>>()?;
+    let candidates: Vec<f64> = match settings.elbow_distance_m {
+        Some(d) => {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(Error::invalid_parameter(
+                    "--elbow-distance",
+                    d,
+                    "the toe-to-elbow distance d_e must be a positive number of metres",
+                ));
+            }
+            vec![d]
+        }
+        None => (1..=ELBOW_CANDIDATES)
+            .map(|k| mm(spacing * k as f64))
+            .collect(),
+    };
+    let mut scans: Vec<(ElbowDistanceScan, Vec<bool>)> =
+        candidates.into_iter().map(scan).collect::<Result<_>>()?;
     let most_feasible = |scans: &[(ElbowDistanceScan, Vec<bool>)]| {
         scans
             .iter()
@@ -285,7 +365,12 @@ pub fn feasibility(model: &CrawlModel, settings: &FeasibilitySettings) -> Result
             .map(|(i, _)| i)
     };
     let mut h = spacing;
-    for _ in 0..REFINEMENTS {
+    let refinements = if settings.elbow_distance_m.is_some() {
+        0
+    } else {
+        REFINEMENTS
+    };
+    for _ in 0..refinements {
         let Some(i) = most_feasible(&scans) else {
             break;
         };

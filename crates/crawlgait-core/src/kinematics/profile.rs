@@ -225,6 +225,81 @@ impl ProfileShape {
     }
 }
 
+/// The robot's own (theta3, theta4, alpha) grid and stroke, in degrees as a profile writes them:
+/// the defaults of the table, the cost and the elbow distance where no flag sets them. A
+/// profile without one gets them from the robot's feasibility map
+/// ([`crate::kinematics::feasibility`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileGrid {
+    /// theta3 (knee): `[min, max, step]` (deg).
+    pub theta3_deg: [f64; 3],
+    /// theta4 (hip): `[min, max, step]` (deg).
+    pub theta4_deg: [f64; 3],
+    /// alpha (humerus below the floor): `[min, max, step]` (deg).
+    pub alpha_deg: [f64; 3],
+    /// The stroke's alpha at its start and end (deg), the start above the end.
+    pub stroke_alpha_deg: [f64; 2],
+}
+
+impl ProfileGrid {
+    /// Checks every value: finite, min <= max, a positive step, the stroke decreasing within
+    /// [-180, 0] deg.
+    pub fn validate(&self) -> Result<()> {
+        for (name, [min, max, step]) in [
+            ("grid.theta3_deg", self.theta3_deg),
+            ("grid.theta4_deg", self.theta4_deg),
+            ("grid.alpha_deg", self.alpha_deg),
+        ] {
+            if !(min.is_finite() && max.is_finite() && step.is_finite()) || min > max || step <= 0.0
+            {
+                return Err(Error::invalid_parameter(
+                    name,
+                    format!("[{min}, {max}, {step}]"),
+                    "give [min, max, step] in degrees, finite, min <= max, step > 0",
+                ));
+            }
+        }
+        let [start, end] = self.stroke_alpha_deg;
+        if !(start.is_finite() && end.is_finite() && end < start && start <= 0.0 && end >= -180.0) {
+            return Err(Error::invalid_parameter(
+                "grid.stroke_alpha_deg",
+                format!("[{start}, {end}]"),
+                "give [start, end] in degrees with -180 <= end < start <= 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The grid in radians.
+    pub fn grid3(&self) -> Result<crate::statics::grid::Grid3> {
+        let axis = |name: &str, [min, max, step]: [f64; 3]| {
+            crate::statics::grid::GridAxis::from_range_named(
+                name,
+                deg_to_rad(min),
+                deg_to_rad(max),
+                deg_to_rad(step),
+            )
+        };
+        Ok(crate::statics::grid::Grid3::new(
+            axis("theta3", self.theta3_deg)?,
+            axis("theta4", self.theta4_deg)?,
+            axis("alpha", self.alpha_deg)?,
+        ))
+    }
+
+    /// The grid as the default elbow distance's: the middle of the interval over which its
+    /// every pose closes.
+    pub fn elbow_distance(&self) -> super::crawl_model::ElbowDistance {
+        let r = |[min, max, step]: [f64; 3]| (deg_to_rad(min), deg_to_rad(max), deg_to_rad(step));
+        super::crawl_model::ElbowDistance::MiddleOfCommonInterval {
+            theta3: r(self.theta3_deg),
+            theta4: r(self.theta4_deg),
+            alpha: r(self.alpha_deg),
+        }
+    }
+}
+
 /// A robot profile.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -248,6 +323,9 @@ pub struct RobotProfile {
     /// not shipped); a link that has shapes of its own keeps them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub shapes: Vec<ProfileShape>,
+    /// The robot's own grid and stroke; without it they come from its feasibility map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<ProfileGrid>,
 }
 
 impl RobotProfile {
@@ -402,6 +480,9 @@ impl RobotProfile {
             value,
             reason: reason.to_string(),
         };
+        if let Some(grid) = &self.grid {
+            grid.validate()?;
+        }
         for joint in self.planar.in_order() {
             model.joint_id(&joint.left)?;
             model.joint_id(&joint.right)?;
@@ -488,6 +569,51 @@ mod tests {
         let profile = RobotProfile::nao();
         profile.validate(&crate::model::nao()).unwrap();
         assert_eq!(profile.arm.method, ArmMethod::Nao);
+    }
+
+    /// The Nao's `[grid]` is the seed's Table 1 to the bit, as a grid and as the default
+    /// elbow distance's, with the stroke -45 -> -88 deg.
+    #[test]
+    fn the_nao_profiles_grid_is_table_1() {
+        let grid = RobotProfile::nao().grid.unwrap();
+        let ours = grid.grid3().unwrap();
+        let table1 = crate::statics::grid::Grid3::table1();
+        for (a, b) in ours.axes().into_iter().zip(table1.axes()) {
+            assert_eq!(
+                (a.min.to_bits(), a.step.to_bits(), a.count),
+                (b.min.to_bits(), b.step.to_bits(), b.count)
+            );
+        }
+        assert_eq!(
+            grid.elbow_distance(),
+            super::super::crawl_model::ElbowDistance::table1()
+        );
+        assert_eq!(grid.stroke_alpha_deg, [-45.0, -88.0]);
+    }
+
+    /// A grid whose axis is reversed, whose step is not positive or whose stroke rises is refused
+    /// naming the field.
+    #[test]
+    fn a_bad_profile_grid_is_refused_naming_the_field() {
+        let good = RobotProfile::nao().grid.unwrap();
+        assert!(good.validate().is_ok());
+        let mut reversed = good;
+        reversed.theta4_deg = [15.0, -30.0, 2.5];
+        let mut zero_step = good;
+        zero_step.alpha_deg[2] = 0.0;
+        let mut nan = good;
+        nan.theta3_deg[0] = f64::NAN;
+        let mut rising = good;
+        rising.stroke_alpha_deg = [-88.0, -45.0];
+        for (grid, field) in [
+            (reversed, "grid.theta4_deg"),
+            (zero_step, "grid.alpha_deg"),
+            (nan, "grid.theta3_deg"),
+            (rising, "grid.stroke_alpha_deg"),
+        ] {
+            let message = grid.validate().unwrap_err().to_string();
+            assert!(message.contains(field), "{message}");
+        }
     }
 
     #[test]

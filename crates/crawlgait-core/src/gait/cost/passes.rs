@@ -362,7 +362,7 @@ impl CostModel {
                     excess -= margin;
                     violated = true;
                 }
-                if lowest < -INDICATOR_TOLERANCE {
+                if lowest < -crate::kinematics::feasibility::FLOOR_TOLERANCE_M {
                     v.body_in_floor_s += weight;
                     excess -= lowest;
                     violated = true;

@@ -67,7 +67,7 @@ impl CostModel {
                     v.joint_limits_s += weight;
                     excess -= out[LIMIT_MARGIN];
                 }
-                if out[LOWEST] < -INDICATOR_TOLERANCE {
+                if out[LOWEST] < -crate::kinematics::feasibility::FLOOR_TOLERANCE_M {
                     v.body_in_floor_s += weight;
                     excess -= out[LOWEST];
                 }

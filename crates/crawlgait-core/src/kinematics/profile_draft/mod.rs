@@ -568,6 +568,7 @@ impl<'a> Drafter<'a> {
             fixed_joints_deg,
             frames: BTreeMap::new(),
             shapes: Vec::new(),
+            grid: None,
         })
     }
 
