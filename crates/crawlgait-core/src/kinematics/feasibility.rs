@@ -188,7 +188,7 @@ fn multiples(lo: f64, hi: f64, step: f64) -> Vec<f64> {
 }
 
 /// The planar angle range that joint `i`'s limits allow (rad), within (-pi, pi].
-fn planar_range(model: &CrawlModel, i: usize) -> (f64, f64) {
+pub(crate) fn planar_range(model: &CrawlModel, i: usize) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for side in 0..2 {

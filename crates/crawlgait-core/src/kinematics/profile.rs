@@ -588,7 +588,10 @@ mod tests {
             grid.elbow_distance(),
             super::super::crawl_model::ElbowDistance::table1()
         );
-        assert_eq!(grid.stroke_alpha_deg, [-45.0, -88.0]);
+        assert_eq!(
+            grid.stroke_alpha_deg.map(f64::to_bits),
+            [-45.0f64, -88.0].map(f64::to_bits)
+        );
     }
 
     /// A grid whose axis is reversed, whose step is not positive or whose stroke rises is refused

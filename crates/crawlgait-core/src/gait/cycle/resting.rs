@@ -18,7 +18,7 @@
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{
     LIMIT_TOLERANCE, arm_failure_depends_on_pose, closed_chain_configuration,
-    collision_height_range_of, planar_base, shape_half_height,
+    collision_height_range_of, limit_excess, planar_base, shape_half_height,
 };
 use crate::kinematics::forward::{forward_kinematics_of, frame_placement};
 use nalgebra::IsometryMatrix3;
@@ -28,9 +28,8 @@ use crate::model::{Shape, Workspace};
 use crate::units::{deg_to_rad, rad_to_deg};
 use crate::{Error, Result};
 
-/// The scanned theta3 range (deg, min, max) and theta4 range; 2.5 deg steps.
-const THETA3_RANGE_DEG: (f64, f64) = (-30.0, 90.0);
-const THETA4_RANGE_DEG: (f64, f64) = (-45.0, 40.0);
+/// The theta3 step (deg). The scanned theta3 and theta4 ranges are the knee's and hip's planar
+/// ranges that their joint limits allow ([`scan_ranges_deg`]).
 const SCAN_STEP_DEG: f64 = 2.5;
 /// The theta4 step (deg): finer, since the resting poses crowd against the hip's limit.
 const THETA4_STEP_DEG: f64 = 1.25;
@@ -53,6 +52,8 @@ pub(crate) struct RestingPose {
     /// The smaller of the clearance over 1 cm and the joints' limit margin over 0.05 rad: the
     /// candidate with the largest is kept.
     pub score: f64,
+    /// The smallest distance of a moving joint from its limits (rad).
+    pub margin_rad: f64,
     /// Which of the support sets touches the floor (the first when several do).
     pub support: usize,
     /// The mean x of that set's points, toes at x = 0 (m).
@@ -84,6 +85,8 @@ struct Evaluator<'a> {
     /// every point of one set touches the floor.
     supports: Vec<Vec<(usize, f64)>>,
     moving: Vec<usize>,
+    /// The scanned theta3 and theta4 ranges (deg): [`scan_ranges_deg`].
+    ranges_deg: [(f64, f64); 2],
     /// The trunk's collision shapes placed relative to the root body, when the trunk's height
     /// can be had from the planar pose alone (see [`trunk_shapes`]); `None`: from the whole
     /// configuration.
@@ -256,31 +259,225 @@ fn contact_bodies(model: &CrawlModel) -> Vec<usize> {
 }
 
 /// Every resting pose at `alpha` (one per theta4 of the scan and crossing).
+/// Why a scan found no resting pose: counted on the error path only ([`resting_pose`]).
+#[derive(Debug, Clone, Default)]
+struct Diagnosis {
+    /// Scan points whose pose solves.
+    solved: usize,
+    /// The lowest point of the trunk over them (m).
+    lowest_trunk_m: Option<f64>,
+    /// Crossings of the trunk's lowest point with the floor (candidate poses).
+    crossings: usize,
+    /// ... whose pose does not solve at the crossing.
+    unsolved: usize,
+    /// ... where no support set touches the floor (the trunk rests on another of its points).
+    no_support: usize,
+    /// ... beyond a joint limit, by the joint furthest beyond.
+    limit_joints: std::collections::BTreeMap<usize, usize>,
+    /// ... with another body in the floor, by the lowest such body.
+    floor_bodies: std::collections::BTreeMap<usize, usize>,
+    /// Candidates below [`MIN_SCORE`].
+    low_score: usize,
+    /// The best-scoring candidate's clearance (m) with the body that sets it, and its
+    /// joint-limit margin (rad) with the joint that sets it.
+    best: Option<(f64, usize, f64, usize)>,
+    /// Candidates on a support set not allowed here.
+    other_support: usize,
+}
+
+impl Diagnosis {
+    fn merge(mut self, other: Diagnosis) -> Diagnosis {
+        self.solved += other.solved;
+        self.lowest_trunk_m = match (self.lowest_trunk_m, other.lowest_trunk_m) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        self.crossings += other.crossings;
+        self.unsolved += other.unsolved;
+        self.no_support += other.no_support;
+        for (j, n) in other.limit_joints {
+            *self.limit_joints.entry(j).or_insert(0) += n;
+        }
+        for (b, n) in other.floor_bodies {
+            *self.floor_bodies.entry(b).or_insert(0) += n;
+        }
+        self.low_score += other.low_score;
+        self.other_support += other.other_support;
+        self
+    }
+
+    /// The reasons, for the error message.
+    fn text(&self, model: &CrawlModel) -> String {
+        let Some(lowest) = self.lowest_trunk_m else {
+            return "no scanned pose solves".into();
+        };
+        if self.crossings == 0 {
+            return format!(
+                "the trunk never reaches the floor: of the {} scanned poses that solve, its lowest \
+                 point comes down to {:.1} mm {} it",
+                self.solved,
+                1e3 * lowest.abs(),
+                if lowest > 0.0 { "above" } else { "below" }
+            );
+        }
+        let most = |counts: &std::collections::BTreeMap<usize, usize>,
+                    name: &dyn Fn(usize) -> String,
+                    label: &str| {
+            let mut v: Vec<(usize, usize)> = counts.iter().map(|(&i, &n)| (i, n)).collect();
+            v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+            let total: usize = v.iter().map(|(_, n)| n).sum();
+            let names: Vec<String> = v
+                .iter()
+                .take(3)
+                .map(|&(i, n)| format!("{} {n}", name(i)))
+                .collect();
+            if names.is_empty() {
+                (total, String::new())
+            } else {
+                (total, format!(" ({label}: {})", names.join(", ")))
+            }
+        };
+        let robot = &model.robot;
+        let (beyond, joints) = most(
+            &self.limit_joints,
+            &|j| robot.joints()[j].name.clone(),
+            "the furthest beyond",
+        );
+        let (in_floor, bodies) = most(
+            &self.floor_bodies,
+            &|b| robot.bodies()[b].name.clone(),
+            "the lowest",
+        );
+        let best = self
+            .best
+            .map_or(String::new(), |(clearance, body, margin, joint)| {
+                format!(
+                    " (the best clears the floor by {:.3} mm ({}) and its joints' limits by \
+                     {:.5} rad ({}); a resting pose needs {:.1} mm and {:.4} rad)",
+                    1e3 * clearance,
+                    robot.bodies()[body].name,
+                    margin,
+                    robot.joints()[joint].name,
+                    1e3 * MIN_SCORE * CLEARANCE_SCALE_M,
+                    MIN_SCORE * MARGIN_SCALE_RAD
+                )
+            });
+        format!(
+            "of {} poses with the trunk's lowest point on the floor, {beyond} put a joint beyond \
+             its limits{joints}, {in_floor} put another body in the floor{bodies}, {} rest on no \
+             support set, {} do not solve; of the rest, {} clear the floor or the limits by too \
+             little{best} and {} rest on a support not allowed here",
+            self.crossings, self.no_support, self.unsolved, self.low_score, self.other_support
+        )
+    }
+}
+
+/// The theta3 and theta4 ranges (deg) of the scan: the planar ranges the knee's and the hip's
+/// joint limits allow (both sides), widened to the scan's steps (multiples of them, so the
+/// points are exact in binary: the crossings just outside a limit are scanned too).
+fn scan_ranges_deg(model: &CrawlModel) -> [(f64, f64); 2] {
+    let range = |i: usize, step: f64| {
+        let (lo, hi) = crate::kinematics::feasibility::planar_range(model, i);
+        (
+            (rad_to_deg(lo) / step).floor() * step,
+            (rad_to_deg(hi) / step).ceil() * step,
+        )
+    };
+    [range(1, SCAN_STEP_DEG), range(2, THETA4_STEP_DEG)]
+}
+
 fn resting_poses_at(eval: &mut Evaluator<'_>, alpha: f64, out: &mut Vec<RestingPose>) {
+    resting_poses_diagnosed(eval, alpha, out, None);
+}
+
+fn resting_poses_diagnosed(
+    eval: &mut Evaluator<'_>,
+    alpha: f64,
+    out: &mut Vec<RestingPose>,
+    mut diagnosis: Option<&mut Diagnosis>,
+) {
     let d = deg_to_rad;
-    let n3 = ((THETA3_RANGE_DEG.1 - THETA3_RANGE_DEG.0) / SCAN_STEP_DEG).round() as usize;
-    let n4 = ((THETA4_RANGE_DEG.1 - THETA4_RANGE_DEG.0) / THETA4_STEP_DEG).round() as usize;
+    let [range3, range4] = eval.ranges_deg;
+    let n3 = ((range3.1 - range3.0) / SCAN_STEP_DEG).round() as usize;
+    let n4 = ((range4.1 - range4.0) / THETA4_STEP_DEG).round() as usize;
     for i4 in 0..=n4 {
-        let theta4 = d(THETA4_RANGE_DEG.0 + THETA4_STEP_DEG * i4 as f64);
+        let theta4 = d(range4.0 + THETA4_STEP_DEG * i4 as f64);
         let mut previous: Option<(f64, f64)> = None;
         for i3 in 0..=n3 {
-            let theta3 = d(THETA3_RANGE_DEG.0 + SCAN_STEP_DEG * i3 as f64);
+            let theta3 = d(range3.0 + SCAN_STEP_DEG * i3 as f64);
             let Some(trunk) = eval.trunk_height([theta3, theta4, alpha]) else {
                 previous = None;
                 continue;
             };
+            if let Some(d) = diagnosis.as_deref_mut() {
+                d.solved += 1;
+                d.lowest_trunk_m = Some(d.lowest_trunk_m.map_or(trunk, |l: f64| l.min(trunk)));
+            }
             if let Some((t_prev, z_prev)) = previous {
                 if (z_prev > 0.0) != (trunk > 0.0) {
-                    if let Some(pose) =
-                        refine(eval, theta4, alpha, (t_prev, z_prev), (theta3, trunk))
-                    {
-                        out.push(pose);
+                    match refine(eval, theta4, alpha, (t_prev, z_prev), (theta3, trunk)) {
+                        Ok(pose) => out.push(pose),
+                        Err(why) => {
+                            if let Some(d) = diagnosis.as_deref_mut() {
+                                match why {
+                                    Rejection::Unsolved => d.unsolved += 1,
+                                    Rejection::NoSupport => d.no_support += 1,
+                                    Rejection::OthersInFloor => {
+                                        let body = lowest_other_body(eval);
+                                        *d.floor_bodies.entry(body).or_insert(0) += 1;
+                                    }
+                                    Rejection::Limits => {
+                                        let q = &eval.q;
+                                        let worst = (0..q.len())
+                                            .map(|j| (limit_excess(&eval.model.robot, j, q[j]), j))
+                                            .max_by(|a, b| a.0.total_cmp(&b.0))
+                                            .map_or(0, |(_, j)| j);
+                                        *d.limit_joints.entry(worst).or_insert(0) += 1;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    if let Some(d) = diagnosis.as_deref_mut() {
+                        d.crossings += 1;
                     }
                 }
             }
             previous = Some((theta3, trunk));
         }
     }
+}
+
+/// The body, neither the trunk's nor a contact's, whose shape is lowest in the evaluator's last
+/// configuration.
+fn lowest_other_body(eval: &Evaluator<'_>) -> usize {
+    let robot = &eval.model.robot;
+    let mut low = (f64::INFINITY, 0);
+    for c in robot.collisions() {
+        if eval.trunk_bodies.contains(&c.body) || eval.contact_bodies.contains(&c.body) {
+            continue;
+        }
+        let placement = eval.ws.body_placements[c.body] * c.placement;
+        let z = placement.translation.vector.z
+            - shape_half_height(c.shape, placement.rotation.matrix());
+        if z < low.0 {
+            low = (z, c.body);
+        }
+    }
+    low.1
+}
+
+/// Why a crossing is no resting pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Rejection {
+    /// The pose does not solve there.
+    Unsolved,
+    /// No support set touches the floor (the trunk rests on another of its points).
+    NoSupport,
+    /// A joint is beyond its limits (the configuration stays in the evaluator's `q`).
+    Limits,
+    /// Another body is in the floor, or the trunk is.
+    OthersInFloor,
 }
 
 /// The resting pose at the crossing of the trunk's lowest point with the floor between two scan
@@ -291,18 +488,27 @@ fn refine(
     alpha: f64,
     lower: (f64, f64),
     upper: (f64, f64),
-) -> Option<RestingPose> {
-    let theta3 = refine_root(eval, theta4, alpha, lower, upper)?;
-    let h = eval.heights([theta3, theta4, alpha])?;
+) -> std::result::Result<RestingPose, Rejection> {
+    let theta3 = refine_root(eval, theta4, alpha, lower, upper).ok_or(Rejection::Unsolved)?;
+    let h = eval
+        .heights([theta3, theta4, alpha])
+        .ok_or(Rejection::Unsolved)?;
     let support = h
         .supports
         .iter()
-        .position(|&(high, _)| high < EDGE_CONTACT_TOLERANCE_M)?;
-    let ok = h.excess <= LIMIT_TOLERANCE && h.others > 0.0 && h.trunk > -1e-9;
-    ok.then_some(RestingPose {
+        .position(|&(high, _)| high < EDGE_CONTACT_TOLERANCE_M)
+        .ok_or(Rejection::NoSupport)?;
+    if h.excess > LIMIT_TOLERANCE {
+        return Err(Rejection::Limits);
+    }
+    if !(h.others > 0.0 && h.trunk > -1e-9) {
+        return Err(Rejection::OthersInFloor);
+    }
+    Ok(RestingPose {
         parameters: [theta3, theta4, alpha],
         clearance_m: h.others,
         score: (h.others / CLEARANCE_SCALE_M).min(h.margin / MARGIN_SCALE_RAD),
+        margin_rad: h.margin,
         support,
         contact_x_m: h.supports[support].1,
         highest_m: h.highest,
@@ -386,28 +592,28 @@ pub(crate) fn resting_pose(
     let contact_bodies = contact_bodies(model);
     let moving = model.moving_joints();
     let trunk_shapes = trunk_shapes(model, &trunk_bodies);
+    let ranges_deg = scan_ranges_deg(model);
+    let evaluator = || Evaluator {
+        model,
+        ws: model.workspace(),
+        q: vec![0.0; model.robot.nq()],
+        trunk_bodies: trunk_bodies.clone(),
+        contact_bodies: contact_bodies.clone(),
+        supports: supports.to_vec(),
+        moving: moving.clone(),
+        ranges_deg,
+        trunk_shapes: trunk_shapes.clone(),
+    };
     let step = deg_to_rad(1.0) * span.signum();
     let count = (span.abs() / step.abs() + 1e-9).floor() as usize;
     // One evaluator per thread; the alphas' poses collected in alpha order (deterministic).
     let poses: Vec<RestingPose> = (0..=count)
         .into_par_iter()
-        .map_init(
-            || Evaluator {
-                model,
-                ws: model.workspace(),
-                q: vec![0.0; model.robot.nq()],
-                trunk_bodies: trunk_bodies.clone(),
-                contact_bodies: contact_bodies.clone(),
-                supports: supports.to_vec(),
-                moving: moving.clone(),
-                trunk_shapes: trunk_shapes.clone(),
-            },
-            |eval, k| {
-                let mut out = Vec::new();
-                resting_poses_at(eval, alpha + step * k as f64, &mut out);
-                out
-            },
-        )
+        .map_init(evaluator, |eval, k| {
+            let mut out = Vec::new();
+            resting_poses_at(eval, alpha + step * k as f64, &mut out);
+            out
+        })
         .flatten()
         .collect();
     let key = |p: &RestingPose| match choice {
@@ -426,14 +632,54 @@ pub(crate) fn resting_pose(
     if let Some(pose) = best {
         return Ok(*pose);
     }
+    // Why: the scan again, counting (the error path only).
+    let mut diagnosis = (0..=count)
+        .into_par_iter()
+        .map_init(evaluator, |eval, k| {
+            let mut d = Diagnosis::default();
+            resting_poses_diagnosed(eval, alpha + step * k as f64, &mut Vec::new(), Some(&mut d));
+            d
+        })
+        .reduce(Diagnosis::default, Diagnosis::merge);
+    diagnosis.low_score = poses.iter().filter(|p| p.score < MIN_SCORE).count();
+    if let Some(best) = poses.iter().max_by(|a, b| a.score.total_cmp(&b.score)) {
+        // Which body and which joint set its score.
+        let mut eval = evaluator();
+        if eval.heights(best.parameters).is_some() {
+            let body = lowest_other_body(&eval);
+            let robot = &model.robot;
+            let joint = moving
+                .iter()
+                .copied()
+                .min_by(|&a, &b| {
+                    let m = |j: usize| {
+                        let l = robot.joints()[j].limits;
+                        (eval.q[j] - l.lower).min(l.upper - eval.q[j])
+                    };
+                    m(a).total_cmp(&m(b))
+                })
+                .unwrap_or(0);
+            diagnosis.best = Some((best.clearance_m, body, best.margin_rad, joint));
+        }
+    }
+    diagnosis.other_support = poses
+        .iter()
+        .filter(|p| p.score >= MIN_SCORE && !allowed_supports.contains(&p.support))
+        .count();
     Err(Error::Solver {
         what: "a resting pose (toes and forearms on the floor, the trunk resting on it, every \
                joint within its limits)"
             .into(),
         message: format!(
-            "none for alpha from {:.1} to {:.1} deg",
+            "none for alpha from {:.1} to {:.1} deg (theta3 {:.0}..{:.0}, theta4 {:.0}..{:.0} deg \
+             scanned): {}",
             rad_to_deg(alpha),
-            rad_to_deg(alpha + step * count as f64)
+            rad_to_deg(alpha + step * count as f64),
+            ranges_deg[0].0,
+            ranges_deg[0].1,
+            ranges_deg[1].0,
+            ranges_deg[1].1,
+            diagnosis.text(model)
         ),
     })
 }
@@ -475,6 +721,7 @@ mod tests {
             contact_bodies: contact_bodies(&model),
             supports: edge_and_hip_supports(&model),
             moving: model.moving_joints(),
+            ranges_deg: scan_ranges_deg(&model),
             trunk_shapes,
         };
         let (mut fast, mut whole) = (make(shapes), make(None));
@@ -516,6 +763,7 @@ mod tests {
             contact_bodies: contact_bodies(&model),
             supports: edge_and_hip_supports(&model),
             moving: model.moving_joints(),
+            ranges_deg: scan_ranges_deg(&model),
         };
         let mut crossings = 0;
         for alpha_deg in [-50.0, -80.0] {
@@ -621,6 +869,46 @@ mod tests {
             RestingChoice::Foremost,
             f64::INFINITY,
         );
-        assert!(matches!(result, Err(Error::Solver { .. })), "{result:?}");
+        let Err(Error::Solver { message, .. }) = result else {
+            panic!("{result:?}");
+        };
+        // The message says why: here every candidate rests on a support not allowed (none is).
+        let tail = message
+            .split(" and ")
+            .last()
+            .unwrap_or_default()
+            .to_string();
+        let count: usize = tail
+            .split_whitespace()
+            .next()
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(0);
+        assert!(
+            message.contains("poses with the trunk's lowest point on the floor")
+                && tail.ends_with("rest on a support not allowed here")
+                && count > 0,
+            "{message}"
+        );
+    }
+
+    /// The scan covers the knee's and hip's planar ranges from their limits, widened to the
+    /// scan's steps.
+    #[test]
+    fn the_scan_covers_the_knee_and_hip_ranges_of_the_limits() {
+        let (model, _) = CrawlModel::nao().unwrap();
+        let [(lo3, hi3), (lo4, hi4)] = scan_ranges_deg(&model);
+        for (i, (lo, hi), step) in [
+            (1, (lo3, hi3), SCAN_STEP_DEG),
+            (2, (lo4, hi4), THETA4_STEP_DEG),
+        ] {
+            let (a, b) = crate::kinematics::feasibility::planar_range(&model, i);
+            let (a, b) = (rad_to_deg(a), rad_to_deg(b));
+            assert!(
+                lo <= a && a < lo + step && hi >= b && b > hi - step,
+                "{lo} {a} {hi} {b}"
+            );
+            assert!((lo / step).fract().abs() < 1e-12);
+            assert!((hi / step).fract().abs() < 1e-12);
+        }
     }
 }
