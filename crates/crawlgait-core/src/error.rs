@@ -119,6 +119,16 @@ pub enum Error {
         /// The longest distance the chain can span.
         reach_max: f64,
     },
+    /// An arm of the numerical arm solver that cannot lay its forearm on the floor where the
+    /// closed chain puts the elbow: which arm, and the closest it gets (which constraint is
+    /// missed by how much, the joints there against their limits).
+    #[error("the {side} forearm cannot lie flat on the floor along +x: {reason}")]
+    ArmUnreachable {
+        /// "left" or "right".
+        side: &'static str,
+        /// What is missed, by how much, and the joints at the closest configuration.
+        reason: String,
+    },
     /// A data file (table, gait, trajectory, config) is corrupt or of the wrong shape.
     #[error("{path}:{line}: {message}")]
     FileFormat {

@@ -11,6 +11,7 @@ use std::sync::Arc;
 use crawlgait_core::Error;
 use crawlgait_core::kinematics::crawl_model::{CrawlModel, ElbowDistance};
 use crawlgait_core::kinematics::crawl_pose::closed_chain_pose;
+use crawlgait_core::kinematics::forward::frame_placement;
 use crawlgait_core::kinematics::profile::{NAO_PROFILE, RobotProfile};
 use crawlgait_core::model::{RobotModel, nao, urdf::from_urdf_file};
 use crawlgait_core::units::deg_to_rad;
@@ -368,5 +369,125 @@ fn the_feasibility_map_suggests_a_grid_that_is_feasible() {
     assert!(
         flags.contains("--theta3 -5:") && flags.contains("--elbow-distance 0."),
         "{flags}"
+    );
+}
+
+/// The embedded Nao's URDF with `from` replaced by `to` (each must occur).
+fn edited_nao(edits: &[(&str, &str)], name: &str) -> Arc<RobotModel> {
+    let mut text = crawlgait_core::model::nao::NAO_URDF.to_string();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    Arc::new(crawlgait_core::model::urdf::from_urdf_str(&text, name).expect("URDF"))
+}
+
+/// The Nao with its shoulder roll axes moved 2 cm ahead of the shoulder pitch axes and 2 cm out
+/// along them (the Unitree G1's roll axis is 1.4 cm off its pitch axis and 3.8 cm out along it):
+/// the projected humerus length `l5` derived from the zero pose (the 3-D shoulder-to-elbow
+/// distance with the lateral offset taken off, a sphere about the pitch origin) is then not the
+/// sagittal shoulder-to-elbow distance the arm reaches with its forearm flat along +x at the
+/// forearm spacing (the elbow turns on a circle about the offset roll axis). With the numerical
+/// arm every pose of a grid still closes exactly on the 3-D arm (toes on the floor, elbows d_e
+/// ahead of them on the floor at the forearm spacing, forearms along +x), with the arm's own
+/// humerus length in the planar chain; before, every one of them had no arm solution. (On the
+/// G1 the length also changes with the pose: its pitch axis is tilted and its elbow point is off
+/// the elbow yaw axis.)
+#[test]
+fn an_offset_shoulder_roll_axis_closes_the_chain_with_the_arms_own_humerus_length() {
+    let roll = |side: &str, y: &str| {
+        (
+            format!(
+                "<joint name=\"{side}ShoulderRoll\" type=\"revolute\">\n    <parent link=\"{side}Shoulder\"/>\n    <child link=\"{side}Bicep\"/>\n    <origin rpy=\"0 0 0\" xyz=\"0 0 0\"/>"
+            ),
+            format!(
+                "<joint name=\"{side}ShoulderRoll\" type=\"revolute\">\n    <parent link=\"{side}Shoulder\"/>\n    <child link=\"{side}Bicep\"/>\n    <origin rpy=\"0 0 0\" xyz=\"0.02 {y} 0\"/>"
+            ),
+        )
+    };
+    let (left, right) = (roll("L", "0.02"), roll("R", "-0.02"));
+    let robot = edited_nao(
+        &[(&left.0, &left.1), (&right.0, &right.1)],
+        "nao with offset shoulder roll axes",
+    );
+    let text = NAO_PROFILE.replace("method = \"nao\"", "method = \"numerical\"");
+    let profile = RobotProfile::from_toml_str(&text, "nao numerical").expect("profile");
+    let d_e = 0.42;
+    let (model, _) = CrawlModel::new(robot, profile, ElbowDistance::Given(d_e)).expect("model");
+    let robot = &model.robot;
+    let mut ws = model.workspace();
+    let (mut shortest, mut longest) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut poses = 0;
+    for theta3 in [10.0, 20.0, 30.0] {
+        for theta4 in [-15.0, -7.5, 0.0] {
+            for alpha in [-75.0, -60.0, -45.0] {
+                let pose =
+                    closed_chain_pose(&model, &mut ws, radians([theta3, theta4, alpha]), 0.0)
+                        .unwrap_or_else(|e| panic!("({theta3}, {theta4}, {alpha}): {e}"));
+                let p = pose.planar.points;
+                let l5 = (p[5][0] - p[4][0]).hypot(p[5][1] - p[4][1]);
+                shortest = shortest.min(l5);
+                longest = longest.max(l5);
+                poses += 1;
+                for side in 0..2 {
+                    let frames = &model.frames.forearms[side];
+                    let at = |f: usize| frame_placement(robot, &ws, f).translation.vector;
+                    let elbow = at(frames[0]);
+                    let wanted = [
+                        d_e,
+                        if side == 0 { 0.5 } else { -0.5 } * model.profile.arm.forearm_spacing_m,
+                        model.geometry.elbow_height,
+                    ];
+                    for k in 0..3 {
+                        assert!(
+                            (elbow[k] - wanted[k]).abs() < 1e-8,
+                            "({theta3}, {theta4}, {alpha}) side {side}: elbow {elbow:?}, wanted \
+                             {wanted:?}"
+                        );
+                    }
+                    let forearm = (at(frames[1]) - elbow).normalize();
+                    assert!(forearm.x > 1.0 - 1e-12, "forearm {forearm:?}");
+                    let toe = frame_placement(robot, &ws, model.frames.toe_center[side])
+                        .translation
+                        .vector;
+                    assert!(toe.z.abs() < 1e-9 && toe.x.abs() < 1e-9, "toe {toe:?}");
+                }
+            }
+        }
+    }
+    println!(
+        "{poses} poses: projected humerus {shortest:.5}..{longest:.5} m, derived l5 {:.5} m",
+        model.geometry.lengths[4]
+    );
+    // The offset makes the arm's humerus length another one than the derived one.
+    let derived = model.geometry.lengths[4];
+    assert!(
+        (shortest - derived).abs() > 2e-4 && (longest - derived).abs() > 2e-4,
+        "{shortest}..{longest} against {derived}"
+    );
+}
+
+/// A root frame turned half a turn about z (x backward, y right: iCub's) is refused by the crawl
+/// model with the reason and the fix, not left to fail in the arm solver at every pose.
+#[test]
+fn a_root_frame_turned_half_a_turn_is_refused_with_the_reason() {
+    let robot = edited_nao(
+        &[(
+            "<link name=\"base_link\"",
+            "<link name=\"turned_root\"/>\n  <joint name=\"turn\" type=\"fixed\"><parent \
+             link=\"turned_root\"/><child link=\"base_link\"/><origin rpy=\"0 0 3.141592653589793\" \
+             xyz=\"0 0 0\"/></joint>\n  <link name=\"base_link\"",
+        )],
+        "nao turned",
+    );
+    let error = CrawlModel::new(robot, RobotProfile::nao(), ElbowDistance::Given(0.4))
+        .expect_err("a turned root is refused");
+    let message = error.to_string();
+    println!("{message}");
+    assert!(
+        message.contains("LHipPitch at y = -0.0500 m")
+            && message.contains("negative y in the root frame (turned_root)")
+            && message.contains("turn the root frame in the URDF"),
+        "{message}"
     );
 }

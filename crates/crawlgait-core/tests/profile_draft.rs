@@ -341,3 +341,52 @@ fn example_robot_data_humanoids_get_their_legs_found() {
         }
     }
 }
+
+/// The Unitree G1 of example-robot-data (with `CRAWLGAIT_EXAMPLE_ROBOT_DATA`): its shoulder roll
+/// axis is 1.4 cm off the pitch axis and its elbow point 1.6 cm off the elbow yaw axis, so the
+/// projected humerus length derived from the zero pose (0.190 m) is not what its arm reaches with
+/// the forearm flat (0.189-0.208 m over alpha); the drafted profile now poses it with both
+/// forearms flat on the floor at the elbow points (every pose whose chain closed had "no arm
+/// solution" before).
+#[test]
+fn the_g1_lays_its_forearms_flat_with_its_drafted_profile() {
+    let Ok(share) = std::env::var("CRAWLGAIT_EXAMPLE_ROBOT_DATA") else {
+        eprintln!("note: CRAWLGAIT_EXAMPLE_ROBOT_DATA is not set; skipping the G1's arms");
+        return;
+    };
+    let path = Path::new(&share).join("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf");
+    let robot = Arc::new(from_urdf_file(&path).unwrap_or_else(|e| panic!("{e}")));
+    let profile = draft(&robot).profile;
+    let d_e = 0.8;
+    let (model, _) =
+        CrawlModel::new(robot, profile, ElbowDistance::Given(d_e)).expect("crawl model");
+    let mut ws = model.workspace();
+    let angles = [30.0_f64, -80.0, -130.0].map(f64::to_radians);
+    let pose = closed_chain_pose(&model, &mut ws, angles, 0.0).expect("the arms solve");
+    assert!(
+        pose.limit_violations.is_empty(),
+        "{:?}",
+        pose.limit_violations
+    );
+    let tolerance = [1e-8, 1e-8 + 2.0 * model.geometry.arm_mirror_gap];
+    for side in 0..2 {
+        let frames = &model.frames.forearms[side];
+        let at = |f: usize| frame_placement(&model.robot, &ws, f).translation.vector;
+        let elbow = at(frames[0]);
+        let y = [0.5, -0.5][side] * model.profile.arm.forearm_spacing_m;
+        let gap = (elbow - Vector3::new(d_e, y, model.geometry.elbow_height)).norm();
+        assert!(
+            gap < tolerance[side],
+            "side {side}: elbow {elbow:?} off by {gap:e}"
+        );
+        let forearm = (at(frames[1]) - elbow).normalize();
+        assert!(forearm.x > 1.0 - 1e-9, "side {side}: forearm {forearm:?}");
+    }
+    let p = pose.planar.points;
+    let l5 = (p[5][0] - p[4][0]).hypot(p[5][1] - p[4][1]);
+    println!(
+        "G1 at (30, -80, -130) deg: projected humerus {l5:.5} m, derived {:.5} m",
+        model.geometry.lengths[4]
+    );
+    assert!((l5 - model.geometry.lengths[4]).abs() > 1e-3, "{l5}");
+}

@@ -54,7 +54,9 @@ pub fn settle_pose(
     let mut q0 = vec![0.0; nq];
     let base = match closed_chain_configuration(model, &mut ws, parameters, 0.0, &mut q0) {
         Ok((_, base)) => base,
-        Err(Error::Unreachable { .. }) | Err(Error::BelowFloor { .. }) => {
+        Err(
+            Error::Unreachable { .. } | Error::ArmUnreachable { .. } | Error::BelowFloor { .. },
+        ) => {
             return Ok(SettledPose {
                 record: PoseRecord::unknown(
                     PoseStatus::Unreachable,

@@ -127,11 +127,44 @@ fn as_text(model: &CrawlModel, map: &Feasibility) -> String {
             } else {
                 format!(
                     "of the poses whose planar chain closes, {limits} put a joint beyond its \
-                     limits, {floor} put the body into the floor and {unsolved} have no arm \
-                     solution (the arms cannot lay the forearms flat at the elbow points)"
+                     limits, {floor} put the body into the floor and {unsolved} have no \
+                     full-body solution (the arms cannot lay the forearms flat at the elbow \
+                     points, or the chain does not close with the arm's own humerus length)"
                 )
             };
             let _ = writeln!(out, "\nno pose is feasible at any scanned distance: {why}");
+            let top = |list: &[(String, usize)]| {
+                list.iter()
+                    .take(5)
+                    .map(|(name, n)| format!("{name} ({n})"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let causes = &map.causes;
+            if !causes.joints_beyond_limits.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "  joints beyond their limits (poses): {}",
+                    top(&causes.joints_beyond_limits)
+                );
+            }
+            if !causes.bodies_in_floor.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "  lowest body in the floor (poses within the limits): {}",
+                    top(&causes.bodies_in_floor)
+                );
+            }
+            if let Some((p, d, message)) = &causes.first_unsolved {
+                let _ = writeln!(
+                    out,
+                    "  the first unsolved pose (theta3 {:.1}, theta4 {:.1}, alpha {:.1} deg, d_e \
+                     {d:.3} m): {message}",
+                    rad_to_deg(p[0]),
+                    rad_to_deg(p[1]),
+                    rad_to_deg(p[2])
+                );
+            }
         }
     }
     out

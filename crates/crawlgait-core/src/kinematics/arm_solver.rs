@@ -140,10 +140,23 @@ impl ArmChain {
 
     /// Residual and its Jacobian with respect to the unknowns, for the joint values `q` (the
     /// unknowns already written into it).
+    #[cfg(test)]
     fn evaluate(
         &self,
         robot: &RobotModel,
         target: &Vector3<f64>,
+        q: &[f64],
+    ) -> (Residual, Jacobian) {
+        self.evaluate_along(robot, target, None, q)
+    }
+
+    /// [`ArmChain::evaluate`] with the elbow free to slide along the unit direction `free` (its
+    /// position residual and Jacobian rows projected off it), when given.
+    fn evaluate_along(
+        &self,
+        robot: &RobotModel,
+        target: &Vector3<f64>,
+        free: Option<&Vector3<f64>>,
         q: &[f64],
     ) -> (Residual, Jacobian) {
         let elbow = self.place(robot, &self.elbow, q);
@@ -197,7 +210,15 @@ impl ArmChain {
                 d
             }
         };
-        let p = e - target;
+        let mut p = e - target;
+        if let Some(u) = free {
+            p -= u * u.dot(&p);
+            for k in 0..4 {
+                let column: Vector3<f64> = jacobian.fixed_view::<3, 1>(0, k).into_owned();
+                let projected = column - u * u.dot(&column);
+                jacobian.fixed_view_mut::<3, 1>(0, k).copy_from(&projected);
+            }
+        }
         let r = direction - Vector3::x();
         (Residual::new(p.x, p.y, p.z, r.x, r.y, r.z), jacobian)
     }
@@ -205,11 +226,25 @@ impl ArmChain {
 
 /// Damped least squares from `x` until the residual norm is below `tolerance`, the step stops
 /// helping, or `iterations` run out. Returns the final unknowns and residual norm.
-#[allow(clippy::too_many_arguments)]
 fn levenberg_marquardt(
     robot: &RobotModel,
     chain: &ArmChain,
     target: &Vector3<f64>,
+    q: &mut [f64],
+    x: Vector4<f64>,
+    tolerance: f64,
+    iterations: usize,
+) -> (Vector4<f64>, f64) {
+    levenberg_marquardt_along(robot, chain, target, None, q, x, tolerance, iterations)
+}
+
+/// [`levenberg_marquardt`] on [`ArmChain::evaluate_along`]'s residual.
+#[allow(clippy::too_many_arguments)]
+fn levenberg_marquardt_along(
+    robot: &RobotModel,
+    chain: &ArmChain,
+    target: &Vector3<f64>,
+    free: Option<&Vector3<f64>>,
     q: &mut [f64],
     mut x: Vector4<f64>,
     tolerance: f64,
@@ -222,7 +257,7 @@ fn levenberg_marquardt(
         }
     };
     set(q, &x);
-    let (mut r, mut jac) = chain.evaluate(robot, target, q);
+    let (mut r, mut jac) = chain.evaluate_along(robot, target, free, q);
     let mut lambda = 1e-3;
     for _ in 0..iterations {
         if r.norm() < tolerance {
@@ -239,7 +274,7 @@ fn levenberg_marquardt(
         };
         let candidate = x + step;
         set(q, &candidate);
-        let (rc, jc) = chain.evaluate(robot, target, q);
+        let (rc, jc) = chain.evaluate_along(robot, target, free, q);
         if rc.norm() < r.norm() {
             x = candidate;
             r = rc;
@@ -322,8 +357,167 @@ fn starts(robot: &RobotModel, ids: &[usize; 4], pitch_guess: f64) -> Vec<[f64; 4
     out
 }
 
+/// One arm's starts run: the chosen solution among those that converged (wrapped), and the
+/// closest start (residual norm and unknowns, unwrapped) for the failure report.
+struct SideSolve {
+    chosen: Option<Vector4<f64>>,
+    closest: (f64, Vector4<f64>),
+}
+
+/// Runs every start of `all_starts` and keeps, among those whose residual falls below `accept`,
+/// the one with the smallest joint-limit excess, then the one closest to the first start.
+#[allow(clippy::too_many_arguments)]
+fn solve_side(
+    robot: &RobotModel,
+    chain: &ArmChain,
+    target: &Vector3<f64>,
+    free: Option<&Vector3<f64>>,
+    all_starts: &[[f64; 4]],
+    accept: f64,
+    q: &mut [f64],
+) -> SideSolve {
+    let ids = chain.unknowns;
+    let guess = all_starts[0];
+    // (limit excess, squared distance from the guess, unknowns)
+    let mut best: Option<(f64, f64, Vector4<f64>)> = None;
+    let mut closest = (f64::INFINITY, Vector4::from(guess));
+    for start in all_starts {
+        let (x, norm) = levenberg_marquardt_along(
+            robot,
+            chain,
+            target,
+            free,
+            q,
+            Vector4::from(*start),
+            ARM_TOLERANCE,
+            100,
+        );
+        if norm < closest.0 {
+            closest = (norm, x);
+        }
+        if norm >= accept {
+            continue;
+        }
+        let x = Vector4::from_fn(|k, _| wrapped_joint_value(robot, ids[k], x[k]));
+        let excess: f64 = (0..4).map(|k| limit_excess(robot, ids[k], x[k])).sum();
+        let distance = distance_squared(robot, &ids, &x, &guess);
+        let better = best
+            .as_ref()
+            .is_none_or(|&(e, d, _)| excess < e - TIE || (excess <= e + TIE && distance < d - TIE));
+        if better {
+            best = Some((excess, distance, x));
+        }
+    }
+    SideSolve {
+        chosen: best.map(|(_, _, x)| x),
+        closest,
+    }
+}
+
+/// Residual norm a side's solve must reach: [`CONVERGED`] for the left arm, whose geometry the
+/// planar chain is; the right arm may miss by what its joints and forearm frames are off the
+/// left's mirror image in the zero pose (twice: its shoulder and its own points).
+fn accepted_residual(model: &CrawlModel, side: usize) -> f64 {
+    if side == 0 {
+        CONVERGED
+    } else {
+        CONVERGED + 2.0 * model.geometry.arm_mirror_gap
+    }
+}
+
+/// The arm's world target of `side`: the elbows' planar position `elbow` (world x, z) at the
+/// forearm spacing's lateral place.
+fn elbow_target(model: &CrawlModel, side: usize, elbow: [f64; 2]) -> Vector3<f64> {
+    let half = model.geometry.shoulder_half_spacing + model.geometry.lateral_offset;
+    Vector3::new(elbow[0], if side == 0 { half } else { -half }, elbow[1])
+}
+
+/// The unknowns of `side`'s arm: shoulder pitch, shoulder roll, elbow yaw, elbow roll.
+fn arm_unknowns(model: &CrawlModel, side: usize) -> [usize; 4] {
+    let [roll, yaw, elbow_roll] = model.joints.arm[side];
+    [model.joints.planar[3][side], roll, yaw, elbow_roll]
+}
+
+const SIDE_NAMES: [&str; 2] = ["left", "right"];
+
+/// The [`Error::ArmUnreachable`] of an arm none of whose starts converged: the closest start's
+/// elbow gap (by component) and forearm direction error, and its joints against their limits.
+#[allow(clippy::too_many_arguments)]
+fn unreachable_arm(
+    model: &CrawlModel,
+    chain: &ArmChain,
+    side: usize,
+    target: &Vector3<f64>,
+    free: Option<&Vector3<f64>>,
+    closest: (f64, Vector4<f64>),
+    accept: f64,
+    q: &mut [f64],
+) -> Error {
+    let robot = &model.robot;
+    let ids = chain.unknowns;
+    for (k, &j) in ids.iter().enumerate() {
+        q[j] = closest.1[k];
+    }
+    let (r, _) = chain.evaluate_along(robot, target, free, q);
+    let gap = Vector3::new(r[0], r[1], r[2]);
+    let direction = Vector3::new(r[3], r[4], r[5]) + Vector3::x();
+    let off_axis = direction.x.clamp(-1.0, 1.0).acos().to_degrees();
+    let joints: Vec<String> = (0..4)
+        .map(|k| {
+            let j = ids[k];
+            let value = wrapped_joint_value(robot, j, closest.1[k]);
+            let l = robot.joints()[j].limits;
+            let beyond = if limit_excess(robot, j, value) > 0.0 {
+                ", beyond"
+            } else {
+                ""
+            };
+            format!(
+                "{} {:.1} deg (limits {:.1}..{:.1}{beyond})",
+                robot.joints()[j].name,
+                value.to_degrees(),
+                l.lower.to_degrees(),
+                l.upper.to_degrees()
+            )
+        })
+        .collect();
+    let elbow_name = &robot.frame(chain.elbow.frame).name;
+    let place = match free {
+        None => format!(
+            "its elbow point {elbow_name} at ({:.4}, {:.4}, {:.4}) m",
+            target.x, target.y, target.z
+        ),
+        Some(u) => format!(
+            "its elbow point {elbow_name} anywhere on the humerus line through ({:.4}, {:.4}, \
+             {:.4}) m at {:.1} deg to the floor",
+            target.x,
+            target.y,
+            target.z,
+            u.z.atan2(u.x).to_degrees()
+        ),
+    };
+    Error::ArmUnreachable {
+        side: SIDE_NAMES[side],
+        reason: format!(
+            "no configuration of its shoulder pitch, shoulder roll, elbow yaw and elbow roll puts \
+             {place} (the forearm spacing's lateral place) with the forearm along +x: the closest (joint limits not enforced, residual {:.3e}, {:.1e} \
+             needed) leaves the elbow {:.1} mm away (x {:+.1}, y {:+.1}, z {:+.1} mm) with the \
+             forearm {:.2} deg off +x; there {}",
+            closest.0,
+            accept,
+            gap.norm() * 1e3,
+            gap.x * 1e3,
+            gap.y * 1e3,
+            gap.z * 1e3,
+            off_axis,
+            joints.join(", ")
+        ),
+    }
+}
+
 /// Solves both arms in place in `q` (the shoulder pitch included), with the elbows' planar
-/// position `elbow` (world x, z). Err([`Error::Unreachable`]) when no start converges.
+/// position `elbow` (world x, z). Err([`Error::ArmUnreachable`]) when no start converges, naming
+/// the constraint the closest start misses and its joints.
 pub fn numerical_arms(
     model: &CrawlModel,
     ws: &mut Workspace,
@@ -334,55 +528,32 @@ pub fn numerical_arms(
     let robot = &model.robot;
     // Places the bodies above the arms (they do not depend on the arm joints).
     forward_kinematics(robot, ws, base, q);
-    for side in 0..2 {
-        let half = model.geometry.shoulder_half_spacing + model.geometry.lateral_offset;
-        let target = Vector3::new(elbow[0], if side == 0 { half } else { -half }, elbow[1]);
-        let [roll, yaw, elbow_roll] = model.joints.arm[side];
-        let ids = [model.joints.planar[3][side], roll, yaw, elbow_roll];
-        let side_name = if side == 0 { "left" } else { "right" };
-        let unreachable = |residual: f64| Error::Unreachable {
-            what: format!(
-                "the {side_name} forearm flat on the floor along +x (numerical arm, residual \
-                 {residual:.3e})"
-            ),
-            distance: (target - base.translation.vector).norm(),
-            reach_min: 0.0,
-            reach_max: model.geometry.humerus_length,
-        };
+    for (side, &side_name) in SIDE_NAMES.iter().enumerate() {
+        let target = elbow_target(model, side, elbow);
+        let ids = arm_unknowns(model, side);
         let Some(chain) = ArmChain::new(robot, ws, &model.frames.forearms[side], ids) else {
-            return Err(unreachable(f64::INFINITY));
+            return Err(Error::ArmUnreachable {
+                side: side_name,
+                reason: format!(
+                    "its forearm frames do not hang from the same body below {}",
+                    robot.joints()[ids[0]].name
+                ),
+            });
         };
         let all_starts = starts(robot, &ids, q[ids[0]]);
-        let guess = all_starts[0];
-        // (limit excess, squared distance from the guess, unknowns)
-        let mut best: Option<(f64, f64, Vector4<f64>)> = None;
-        let mut smallest_residual = f64::INFINITY;
-        for start in &all_starts {
-            let (x, norm) = levenberg_marquardt(
-                robot,
+        let accept = accepted_residual(model, side);
+        let solved = solve_side(robot, &chain, &target, None, &all_starts, accept, q);
+        let Some(x) = solved.chosen else {
+            return Err(unreachable_arm(
+                model,
                 &chain,
+                side,
                 &target,
+                None,
+                solved.closest,
+                accept,
                 q,
-                Vector4::from(*start),
-                ARM_TOLERANCE,
-                100,
-            );
-            smallest_residual = smallest_residual.min(norm);
-            if norm >= CONVERGED {
-                continue;
-            }
-            let x = Vector4::from_fn(|k, _| wrapped_joint_value(robot, ids[k], x[k]));
-            let excess: f64 = (0..4).map(|k| limit_excess(robot, ids[k], x[k])).sum();
-            let distance = distance_squared(robot, &ids, &x, &guess);
-            let better = best.as_ref().is_none_or(|&(e, d, _)| {
-                excess < e - TIE || (excess <= e + TIE && distance < d - TIE)
-            });
-            if better {
-                best = Some((excess, distance, x));
-            }
-        }
-        let Some((_, _, x)) = best else {
-            return Err(unreachable(smallest_residual));
+            ));
         };
         let (x, _) = levenberg_marquardt(robot, &chain, &target, q, x, REFINED, 20);
         for (k, &j) in ids.iter().enumerate() {
@@ -390,6 +561,86 @@ pub fn numerical_arms(
         }
     }
     Ok(())
+}
+
+/// How far the left arm's elbow lies beyond the planar elbow `elbow` (world x, z) along the
+/// planar humerus line from `shoulder` (world x, z) when it lays its forearm flat along +x at the
+/// forearm spacing with the elbow free to slide along that line: the arm's own projected humerus
+/// length at this trunk pose minus the chain's (m). The arm's pitch axis may be tilted, its roll
+/// axis offset from the pitch axis and its elbow point off the elbow yaw axis, so that length is
+/// not a constant of the robot. `warm`: the unknowns to start from (then that start alone, all
+/// starts when it does not converge), set to the solution. Err([`Error::ArmUnreachable`]) when
+/// no start converges.
+pub(crate) fn humerus_mismatch(
+    model: &CrawlModel,
+    ws: &mut Workspace,
+    base: &IsometryMatrix3<f64>,
+    shoulder: [f64; 2],
+    elbow: [f64; 2],
+    q: &mut [f64],
+    warm: &mut Option<Vector4<f64>>,
+) -> Result<f64> {
+    let robot = &model.robot;
+    forward_kinematics(robot, ws, base, q);
+    let side = 0;
+    let target = elbow_target(model, side, elbow);
+    let along = Vector3::new(elbow[0] - shoulder[0], 0.0, elbow[1] - shoulder[1]);
+    let length = along.norm();
+    if length.is_nan() || length <= 0.0 {
+        return Err(Error::ArmUnreachable {
+            side: SIDE_NAMES[side],
+            reason: format!("the planar humerus has no length ({length} m)"),
+        });
+    }
+    let u = along / length;
+    let ids = arm_unknowns(model, side);
+    let Some(chain) = ArmChain::new(robot, ws, &model.frames.forearms[side], ids) else {
+        return Err(Error::ArmUnreachable {
+            side: SIDE_NAMES[side],
+            reason: format!(
+                "its forearm frames do not hang from the same body below {}",
+                robot.joints()[ids[0]].name
+            ),
+        });
+    };
+    let mut solved = None;
+    if let Some(x) = *warm {
+        let (x, norm) =
+            levenberg_marquardt_along(robot, &chain, &target, Some(&u), q, x, ARM_TOLERANCE, 100);
+        if norm < CONVERGED {
+            solved = Some(x);
+        }
+    }
+    let x = match solved {
+        Some(x) => x,
+        None => {
+            let all_starts = starts(robot, &ids, q[ids[0]]);
+            let side_solve =
+                solve_side(robot, &chain, &target, Some(&u), &all_starts, CONVERGED, q);
+            match side_solve.chosen {
+                Some(x) => x,
+                None => {
+                    return Err(unreachable_arm(
+                        model,
+                        &chain,
+                        side,
+                        &target,
+                        Some(&u),
+                        side_solve.closest,
+                        CONVERGED,
+                        q,
+                    ));
+                }
+            }
+        }
+    };
+    let x = Vector4::from_fn(|k, _| wrapped_joint_value(robot, ids[k], x[k]));
+    for (k, &j) in ids.iter().enumerate() {
+        q[j] = x[k];
+    }
+    *warm = Some(x);
+    let e = chain.place(robot, &chain.elbow, q).frame.translation.vector;
+    Ok(u.dot(&(e - target)))
 }
 
 #[cfg(test)]

@@ -46,6 +46,10 @@ pub struct PlanarGeometry {
     pub lateral_offset: f64,
     /// Lateral distance of the shoulder joint from the sagittal mid-plane (m): d_s / 2.
     pub shoulder_half_spacing: f64,
+    /// How far (m) the right arm's joints (shoulder pitch, shoulder roll, elbow yaw, elbow roll)
+    /// and forearm frames lie from the mirror image of the left's in the zero pose, at most: what
+    /// the numerical arm lets the right arm miss its target by (the planar chain is the left's).
+    pub arm_mirror_gap: f64,
     /// `q = sign * (theta - offset)` for theta2..theta5.
     pub signs: [f64; 4],
     /// Planar angles (rad) at which the theta2..theta5 joints read zero.
@@ -588,6 +592,31 @@ fn derive_geometry(
             ));
         }
     }
+    // The crawl model reads the root frame as x forward, y left (REP 103): the left side must
+    // lie at +y, else the arm solver's left elbow target is across the trunk.
+    let (left_hip, left_shoulder) = (joint_point(2, 0), joint_point(3, 0));
+    if left_hip.y <= 0.0 && left_shoulder.y <= 0.0 {
+        let root = robot.bodies()[0].name.clone();
+        return Err(bad(
+            "planar",
+            format!(
+                "{} at y = {:.4} m, {} at y = {:.4} m",
+                robot.joints()[joints.planar[2][0]].name,
+                left_hip.y,
+                robot.joints()[joints.planar[3][0]].name,
+                left_shoulder.y
+            ),
+            format!(
+                "the left hip and shoulder lie at negative y in the root frame ({root}): the crawl \
+                 model reads the root frame as x forward, y left (REP 103), and this one is \
+                 turned (x backward, y right, as iCub's), so the left elbow's target (y = {:+.4} \
+                 m) would lie across the trunk and the robot would lie on its back; turn the root \
+                 frame in the URDF (a new root link joined to {root} by a fixed joint with rpy \
+                 = \"0 0 3.14159265\") and draft the profile again",
+                0.5 * profile.arm.forearm_spacing_m
+            ),
+        ));
+    }
     let shoulder = points3[4];
     let humerus_length = (elbow - shoulder).norm();
     let shoulder_half_spacing = shoulder.y.abs();
@@ -648,6 +677,22 @@ fn derive_geometry(
             .map(deg_to_rad)
             .unwrap_or_else(|| wrap_angle(phi[i + 1] - phi[i]));
     }
+    let mirrored = |p: Vector3<f64>| Vector3::new(p.x, -p.y, p.z);
+    let mut arm_mirror_gap = 0.0_f64;
+    for k in 0..4 {
+        let [left, right] = if k == 0 {
+            joints.planar[3]
+        } else {
+            [joints.arm[0][k - 1], joints.arm[1][k - 1]]
+        };
+        let gap = (ws.joint_origins[left].coords - mirrored(ws.joint_origins[right].coords)).norm();
+        arm_mirror_gap = arm_mirror_gap.max(gap);
+    }
+    for (&left, &right) in frames.forearms[0].iter().zip(&frames.forearms[1]) {
+        let l = frame_placement(robot, &ws, left).translation.vector;
+        let r = frame_placement(robot, &ws, right).translation.vector;
+        arm_mirror_gap = arm_mirror_gap.max((l - mirrored(r)).norm());
+    }
     let hips = [joint_point(2, 0), joint_point(2, 1)];
     let hip_in_root = 0.5 * (hips[0].coords + hips[1].coords);
     Ok(PlanarGeometry {
@@ -656,6 +701,7 @@ fn derive_geometry(
         humerus_length,
         lateral_offset,
         shoulder_half_spacing,
+        arm_mirror_gap,
         signs,
         offsets,
         zero_trunk_angle: phi[3],

@@ -69,8 +69,88 @@ pub fn closed_chain_configuration(
 ) -> Result<(ClosedChainPose, IsometryMatrix3<f64>)> {
     let [theta3, theta4, alpha] = parameters;
     let planar = model.chain.solve(theta3, theta4, alpha)?;
-    let base = configuration_of_planar(model, workspace, &planar, toe_x, q)?;
-    Ok((planar, base))
+    match configuration_of_planar(model, workspace, &planar, toe_x, q) {
+        Ok(base) => Ok((planar, base)),
+        Err(Error::ArmUnreachable { .. }) if model.profile.arm.method == ArmMethod::Numerical => {
+            humerus_matched_configuration(model, workspace, parameters, toe_x, q)
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Fixed-point iterations of [`humerus_matched_configuration`] at most.
+const HUMERUS_ITERATIONS: usize = 30;
+
+/// The projected humerus length (m) at which [`humerus_matched_configuration`] stops: the left
+/// elbow within this of its target along the humerus line.
+const HUMERUS_TOLERANCE: f64 = 1e-11;
+
+/// The closed-chain configuration of `parameters` for a numerical arm whose projected humerus
+/// length is not the chain's constant `l5`: where the shoulder roll axis is offset from the
+/// pitch axis (the Unitree G1's by 1.4 cm, 3.8 cm out along it), the pitch axis is tilted, or
+/// the elbow point is off the elbow yaw axis (the G1's by 1.6 cm), the shoulder-to-elbow
+/// distance in the sagittal projection with the forearm flat along +x at the forearm spacing
+/// depends on the humerus angle and the trunk's pitch (0.189-0.208 m on the G1 against its
+/// derived 0.190 m). The chain is solved again with the length the left arm reaches at the
+/// trunk pose it gives, until the two agree (each step changes the trunk pose only a little, so
+/// a few steps); toes, elbows, d_e, alpha, theta3 and theta4 then hold exactly on the 3-D arm.
+fn humerus_matched_configuration(
+    model: &CrawlModel,
+    workspace: &mut Workspace,
+    parameters: [f64; 3],
+    toe_x: f64,
+    q: &mut [f64],
+) -> Result<(ClosedChainPose, IsometryMatrix3<f64>)> {
+    let [theta3, theta4, alpha] = parameters;
+    let mut chain = model.chain;
+    let mut warm = None;
+    let mut last_step = f64::NAN;
+    for _ in 0..HUMERUS_ITERATIONS {
+        let planar = chain.solve(theta3, theta4, alpha)?;
+        set_planar_joints(model, &planar, q);
+        let base = planar_base(model, &planar, toe_x);
+        let at = |p: [f64; 2]| [p[0] + toe_x, p[1]];
+        let step = super::arm_solver::humerus_mismatch(
+            model,
+            workspace,
+            &base,
+            at(planar.points[4]),
+            at(planar.points[5]),
+            q,
+            &mut warm,
+        )?;
+        if step.abs() < HUMERUS_TOLERANCE {
+            let base = configuration_of_planar(model, workspace, &planar, toe_x, q)?;
+            return Ok((planar, base));
+        }
+        let mut lengths = chain.lengths;
+        lengths[4] += step;
+        chain = super::closed_chain::ClosedChain::new(
+            lengths,
+            chain.elbow_distance,
+            chain.elbow_height,
+        )?;
+        last_step = step;
+    }
+    Err(Error::ArmUnreachable {
+        side: "left",
+        reason: format!(
+            "the projected humerus length the arm reaches (from the chain's {:.4} m, last {:.6} \
+             m) did not settle in {HUMERUS_ITERATIONS} steps (the last changed it by {:.2e} m)",
+            model.geometry.lengths[4], chain.lengths[4], last_step
+        ),
+    })
+}
+
+/// Writes the template and the planar joints of `planar` into `q`.
+fn set_planar_joints(model: &CrawlModel, planar: &ClosedChainPose, q: &mut [f64]) {
+    let theta = planar.theta;
+    q.copy_from_slice(&model.template);
+    for i in 0..4 {
+        let value = model.planar_to_joint(i, theta[i + 1]);
+        q[model.joints.planar[i][0]] = value;
+        q[model.joints.planar[i][1]] = value;
+    }
 }
 
 /// As [`closed_chain_configuration`] for a planar pose already solved (or built from joint
@@ -83,13 +163,7 @@ pub fn configuration_of_planar(
     toe_x: f64,
     q: &mut [f64],
 ) -> Result<IsometryMatrix3<f64>> {
-    let theta = planar.theta;
-    q.copy_from_slice(&model.template);
-    for i in 0..4 {
-        let value = model.planar_to_joint(i, theta[i + 1]);
-        q[model.joints.planar[i][0]] = value;
-        q[model.joints.planar[i][1]] = value;
-    }
+    set_planar_joints(model, planar, q);
     let base = planar_base(model, planar, toe_x);
     let elbow = planar.points[5];
     match model.profile.arm.method {

@@ -19,7 +19,7 @@
 use rayon::prelude::*;
 
 use super::crawl_model::CrawlModel;
-use super::crawl_pose::{LIMIT_TOLERANCE, closed_chain_pose};
+use super::crawl_pose::{LIMIT_TOLERANCE, closed_chain_pose, shape_half_height};
 use crate::units::{deg_to_rad, rad_to_deg};
 use crate::{Error, Result};
 
@@ -93,6 +93,21 @@ pub struct ElbowDistanceScan {
     pub unsolved: usize,
 }
 
+/// What keeps the scanned poses whose planar chain closes from being feasible, over every
+/// scanned `d_e`: the joints beyond their limits, the bodies in the floor, and why a full-body
+/// pose did not solve.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FailureCauses {
+    /// Per joint, the poses that put it beyond its limits (most first, then by name).
+    pub joints_beyond_limits: Vec<(String, usize)>,
+    /// Per body, the poses (within the limits) whose lowest collision shape in the floor is
+    /// that body's (most first, then by name).
+    pub bodies_in_floor: Vec<(String, usize)>,
+    /// The error of the first pose whose full-body pose did not solve (smallest `d_e` first,
+    /// then grid order), with its `(theta3, theta4, alpha)` (rad) and `d_e` (m).
+    pub first_unsolved: Option<([f64; 3], f64, String)>,
+}
+
 /// The map and its suggestion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Feasibility {
@@ -106,6 +121,8 @@ pub struct Feasibility {
     pub suggestion: Option<(GridBox, f64)>,
     /// The feasible mask at the best `d_e`, theta3 slowest.
     pub best_mask: Vec<bool>,
+    /// Why the other poses are not feasible.
+    pub causes: FailureCauses,
 }
 
 impl Feasibility {
@@ -169,13 +186,42 @@ fn planar_range(model: &CrawlModel, i: usize) -> (f64, f64) {
 }
 
 /// Why a pose is or is not feasible.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, PartialEq, Eq)]
 enum Outcome {
     Feasible,
     PlanarFails,
-    BeyondLimits,
-    InFloor,
-    Unsolved,
+    /// The joints beyond their limits.
+    BeyondLimits(Vec<String>),
+    /// The body whose collision shape is lowest.
+    InFloor(usize),
+    /// The error.
+    Unsolved(String),
+}
+
+impl Outcome {
+    fn kind(&self) -> u8 {
+        match self {
+            Outcome::Feasible => 0,
+            Outcome::PlanarFails => 1,
+            Outcome::BeyondLimits(_) => 2,
+            Outcome::InFloor(_) => 3,
+            Outcome::Unsolved(_) => 4,
+        }
+    }
+}
+
+/// The body with the lowest collision shape point, after forward kinematics.
+fn lowest_body(robot: &crate::model::RobotModel, ws: &crate::model::Workspace) -> usize {
+    let mut lowest = (f64::INFINITY, 0);
+    for c in robot.collisions() {
+        let placement = ws.body_placements[c.body] * c.placement;
+        let bottom = placement.translation.vector.z
+            - shape_half_height(c.shape, placement.rotation.matrix());
+        if bottom < lowest.0 {
+            lowest = (bottom, c.body);
+        }
+    }
+    lowest.1
 }
 
 fn outcome(model: &CrawlModel, ws: &mut crate::model::Workspace, p: [f64; 3]) -> Outcome {
@@ -183,21 +229,25 @@ fn outcome(model: &CrawlModel, ws: &mut crate::model::Workspace, p: [f64; 3]) ->
         return Outcome::PlanarFails;
     }
     match closed_chain_pose(model, ws, p, 0.0) {
-        Err(_) => Outcome::Unsolved,
+        Err(e) => Outcome::Unsolved(e.to_string()),
         Ok(pose) => {
-            if !model
-                .robot
-                .limit_violations(&pose.q, LIMIT_TOLERANCE)
-                .is_empty()
-            {
-                Outcome::BeyondLimits
+            let beyond = model.robot.limit_violations(&pose.q, LIMIT_TOLERANCE);
+            if !beyond.is_empty() {
+                Outcome::BeyondLimits(beyond)
             } else if pose.lowest_point < -FLOOR_TOLERANCE_M {
-                Outcome::InFloor
+                Outcome::InFloor(lowest_body(&model.robot, ws))
             } else {
                 Outcome::Feasible
             }
         }
     }
+}
+
+/// Counts sorted most first, then by name.
+fn ranked(counts: std::collections::BTreeMap<String, usize>) -> Vec<(String, usize)> {
+    let mut v: Vec<(String, usize)> = counts.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    v
 }
 
 /// Maps the feasible poses of `model`'s robot and profile over candidate `d_e` (the model's own
@@ -251,37 +301,62 @@ pub fn feasibility(model: &CrawlModel, settings: &FeasibilitySettings) -> Result
         }
     }
     let reach: f64 = model.geometry.lengths.iter().sum();
-    let scan = |d: f64| -> Result<(ElbowDistanceScan, Vec<bool>)> {
+    // Per scanned d_e: the failure causes' counts and its first unsolved pose.
+    type Causes = (
+        std::collections::BTreeMap<String, usize>,
+        std::collections::BTreeMap<String, usize>,
+        Option<([f64; 3], f64, String)>,
+    );
+    let scan = |d: f64| -> Result<(ElbowDistanceScan, Vec<bool>, Causes)> {
         let at = model.with_elbow_distance(d)?;
         let outcomes: Vec<Outcome> = poses
             .par_iter()
             .map_init(|| at.workspace(), |ws, &p| outcome(&at, ws, p))
             .collect();
-        let count = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count();
+        let count = |kind: u8| outcomes.iter().filter(|x| x.kind() == kind).count();
+        let mut causes: Causes = Default::default();
+        for (o, p) in outcomes.iter().zip(&poses) {
+            match o {
+                Outcome::BeyondLimits(joints) => {
+                    for j in joints {
+                        *causes.0.entry(j.clone()).or_default() += 1;
+                    }
+                }
+                Outcome::InFloor(body) => {
+                    let name = model.robot.bodies()[*body].name.clone();
+                    *causes.1.entry(name).or_default() += 1;
+                }
+                Outcome::Unsolved(message) if causes.2.is_none() => {
+                    causes.2 = Some((*p, d, message.clone()));
+                }
+                _ => {}
+            }
+        }
         Ok((
             ElbowDistanceScan {
                 elbow_distance_m: d,
-                feasible: count(Outcome::Feasible),
-                beyond_limits: count(Outcome::BeyondLimits),
-                in_floor: count(Outcome::InFloor),
-                unsolved: count(Outcome::Unsolved),
+                feasible: count(0),
+                beyond_limits: count(2),
+                in_floor: count(3),
+                unsolved: count(4),
             },
-            outcomes.iter().map(|&o| o == Outcome::Feasible).collect(),
+            outcomes.iter().map(|o| *o == Outcome::Feasible).collect(),
+            causes,
         ))
     };
     // Evenly across (0, reach), each rounded to the millimetre; then around the most feasible
     // one at halving spacings, REFINEMENTS times.
     let spacing = reach / (ELBOW_CANDIDATES + 1) as f64;
     let mm = |d: f64| (d * 1000.0).round() / 1000.0;
-    let mut scans: Vec<(ElbowDistanceScan, Vec<bool>)> = (1..=ELBOW_CANDIDATES)
+    let mut scans: Vec<(ElbowDistanceScan, Vec<bool>, Causes)> = (1..=ELBOW_CANDIDATES)
         .map(|k| scan(mm(spacing * k as f64)))
         .collect::<Result<_>>()?;
-    let most_feasible = |scans: &[(ElbowDistanceScan, Vec<bool>)]| {
+    let most_feasible = |scans: &[(ElbowDistanceScan, Vec<bool>, Causes)]| {
         scans
             .iter()
             .enumerate()
-            .filter(|(_, (s, _))| s.feasible > 0)
-            .max_by(|(i, (a, _)), (j, (b, _))| a.feasible.cmp(&b.feasible).then(j.cmp(i)))
+            .filter(|(_, (s, _, _))| s.feasible > 0)
+            .max_by(|(i, (a, _, _)), (j, (b, _, _))| a.feasible.cmp(&b.feasible).then(j.cmp(i)))
             .map(|(i, _)| i)
     };
     let mut h = spacing;
@@ -295,15 +370,38 @@ pub fn feasibility(model: &CrawlModel, settings: &FeasibilitySettings) -> Result
             if d > 0.0
                 && scans
                     .iter()
-                    .all(|(s, _)| (s.elbow_distance_m - d).abs() > 5e-4)
+                    .all(|(s, _, _)| (s.elbow_distance_m - d).abs() > 5e-4)
             {
                 scans.push(scan(d)?);
             }
         }
-        scans.sort_by(|(a, _), (b, _)| a.elbow_distance_m.total_cmp(&b.elbow_distance_m));
+        scans.sort_by(|(a, _, _), (b, _, _)| a.elbow_distance_m.total_cmp(&b.elbow_distance_m));
     }
     let best = most_feasible(&scans);
-    let (scans, masks): (Vec<ElbowDistanceScan>, Vec<Vec<bool>>) = scans.into_iter().unzip();
+    let mut joints = std::collections::BTreeMap::new();
+    let mut bodies = std::collections::BTreeMap::new();
+    let mut first_unsolved = None;
+    let mut masks = Vec::with_capacity(scans.len());
+    let mut scan_rows = Vec::with_capacity(scans.len());
+    for (row, mask, (j, b, u)) in scans {
+        for (name, n) in j {
+            *joints.entry(name).or_default() += n;
+        }
+        for (name, n) in b {
+            *bodies.entry(name).or_default() += n;
+        }
+        if first_unsolved.is_none() {
+            first_unsolved = u;
+        }
+        masks.push(mask);
+        scan_rows.push(row);
+    }
+    let scans = scan_rows;
+    let causes = FailureCauses {
+        joints_beyond_limits: ranked(joints),
+        bodies_in_floor: ranked(bodies),
+        first_unsolved,
+    };
     let best_mask = best.map(|i| masks[i].clone()).unwrap_or_default();
     let dims = [
         axes[0].values.len(),
@@ -317,6 +415,7 @@ pub fn feasibility(model: &CrawlModel, settings: &FeasibilitySettings) -> Result
         best,
         suggestion,
         best_mask,
+        causes,
     })
 }
 

@@ -97,7 +97,9 @@ fn solve_point(
     let n_contacts = contact_count(model);
     let nq = model.robot.nq();
     match closed_chain_configuration(model, &mut s.workspace, parameters, 0.0, &mut s.q) {
-        Err(Error::Unreachable { .. }) | Err(Error::BelowFloor { .. }) => {
+        Err(
+            Error::Unreachable { .. } | Error::ArmUnreachable { .. } | Error::BelowFloor { .. },
+        ) => {
             s.warm.clear();
             return Ok(PoseRecord::unknown(
                 PoseStatus::Unreachable,

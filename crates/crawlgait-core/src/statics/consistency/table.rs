@@ -318,7 +318,7 @@ fn check_pose(
         &mut s.contacts,
     ) {
         Ok(pose) => pose,
-        Err(Error::Unreachable { .. }) => {
+        Err(Error::Unreachable { .. } | Error::ArmUnreachable { .. }) => {
             out.check = PoseCheck::NotOnFloor;
             clear_warm(s);
             return Ok(out);
