@@ -258,20 +258,21 @@ pub const MAP_STEP_DEG: f64 = 5.0;
 /// The grid and stroke of `profile`, which has no `[grid]`, from the robot's feasibility map at
 /// [`MAP_STEP_DEG`] (at the `given` elbow distance, else at the most feasible one), with the
 /// map's `d_e` (m) (`given` when given); from the cache when it holds them, else mapped (seconds)
-/// and stored. Whether it was mapped now is the last value. The error says why no grid can be
-/// suggested: which joints leave their limits, which bodies enter the floor.
+/// and stored. Whether it was mapped now is the last value. The inner error says why the map
+/// suggests no grid (which joints leave their limits, which bodies enter the floor); the outer
+/// one that the robot and profile cannot be set up for the crawl at all.
 pub fn map_grid(
     robot: std::sync::Arc<RobotModel>,
     profile: &RobotProfile,
     given: Option<f64>,
-) -> Result<(ProfileGrid, f64, bool)> {
+) -> Result<std::result::Result<(ProfileGrid, f64, bool), String>> {
     let key = key(&format!(
         "{}\nfeasibility map at {MAP_STEP_DEG} deg, elbow distance {:?}",
         key_material(&robot, profile, &ElbowDistance::Given(f64::NAN)),
         given.map(f64::to_bits)
     ));
     if let Some((grid, d)) = read_entry(MAP_GRID, &key, map_grid_from_json) {
-        return Ok((grid, d, false));
+        return Ok(Ok((grid, d, false)));
     }
     let (model, _) = CrawlModel::new(
         robot,
@@ -298,15 +299,15 @@ pub fn map_grid(
                 crate::commands::feasibility_reasons(&map).trim_end()
             ),
         };
-        anyhow::bail!(
+        return Ok(Err(format!(
             "profile {:?} has no [grid], and the robot's feasibility map at {MAP_STEP_DEG} deg \
              suggests none: {what} (`crawlgait feasibility` maps it; give --theta3, --theta4, \
              --alpha, --alpha-start and --alpha-end, or a [grid] in the profile)",
             profile.name
-        );
+        )));
     };
     write_entry(MAP_GRID, &key, &map_grid_to_json(&key, &grid, d));
-    Ok((grid, d, true))
+    Ok(Ok((grid, d, true)))
 }
 
 fn map_grid_to_json(key: &str, grid: &ProfileGrid, d: f64) -> Value {

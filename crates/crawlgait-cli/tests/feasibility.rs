@@ -254,8 +254,71 @@ fn a_profile_without_a_grid_gets_the_one_its_feasibility_map_suggests() {
 fn a_map_with_no_feasible_pose_names_the_joints_and_bodies_that_fail() {
     let out = succeed(&["feasibility", "--elbow-distance", "0.2", "--step", "10"]);
     assert!(out.contains("no pose is feasible"), "{out}");
+    assert!(out.contains("joints beyond their limits (poses):"), "{out}");
+}
+
+/// Issue #14 item 8: the humanoids of example-robot-data that cannot crawl this way, with the
+/// profiles `crawlgait profile` drafted for them (`examples/robots/`), say why: Talos's shoulder
+/// has no joint about y, iCub's root frame is turned half a turn, and no pose of the G1 fits its
+/// limits and clears the floor (its ankle pitch and elbow joints named). Skipped with a note
+/// unless `CRAWLGAIT_EXAMPLE_ROBOT_DATA` names the unpacked package (`.ci/run` fetches it).
+#[test]
+fn the_humanoids_that_cannot_crawl_say_why() {
+    let Some(root) = std::env::var_os("CRAWLGAIT_EXAMPLE_ROBOT_DATA") else {
+        eprintln!("note: CRAWLGAIT_EXAMPLE_ROBOT_DATA is not set; skipping Talos, iCub and G1");
+        return;
+    };
+    let root = std::path::PathBuf::from(root);
+    let profile = |name: &str| {
+        format!(
+            "{}/../../examples/robots/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    };
+    let pose = |urdf: &str, profile: &str, extra: &[&str], needles: &[&str]| {
+        let urdf = root.join(urdf);
+        let mut args = vec!["pose", "--robot", s(&urdf), "--profile", profile];
+        args.extend(extra);
+        args.extend([
+            "--theta3",
+            "20",
+            "--theta4",
+            "-10",
+            "--alpha",
+            "-60",
+            "--elbow-distance",
+            "0.6",
+        ]);
+        fail(&args, needles);
+    };
+    pose(
+        "robots/talos_data/robots/talos_reduced.urdf",
+        &profile("talos"),
+        &[],
+        &["arm_left_1_joint", "perpendicular to the sagittal plane"],
+    );
+    pose(
+        "robots/icub_description/robots/icub.urdf",
+        &profile("icub"),
+        &["--collada-up-axis", "z-up"],
+        &["negative y", "turn the root frame"],
+    );
+    let g1 = root.join("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf");
+    let g1_profile = profile("g1");
+    let out = succeed(&[
+        "feasibility",
+        "--robot",
+        s(&g1),
+        "--profile",
+        &g1_profile,
+        "--step",
+        "10",
+        "--elbow-distance",
+        "0.8",
+    ]);
+    assert!(out.contains("no pose is feasible"), "{out}");
     assert!(
-        out.contains("a joint furthest beyond its limits:") && out.contains(" poses"),
+        out.contains("joints beyond their limits (poses):") && out.contains("ankle_pitch_joint"),
         "{out}"
     );
 }

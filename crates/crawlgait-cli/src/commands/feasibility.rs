@@ -5,9 +5,7 @@ use std::fmt::Write;
 
 use anyhow::{Context, Result, bail};
 use crawlgait_core::kinematics::crawl_model::{CrawlModel, ElbowDistance};
-use crawlgait_core::kinematics::feasibility::{
-    ElbowDistanceScan, Feasibility, FeasibilitySettings, feasibility,
-};
+use crawlgait_core::kinematics::feasibility::{Feasibility, FeasibilitySettings, feasibility};
 use crawlgait_core::kinematics::profile::RobotProfile;
 use crawlgait_core::units::{deg_to_rad, rad_to_deg};
 use serde_json::json;
@@ -131,8 +129,9 @@ fn as_text(model: &CrawlModel, map: &Feasibility) -> String {
             } else {
                 format!(
                     "of the poses whose planar chain closes, {limits} put a joint beyond its \
-                     limits, {floor} put the body into the floor and {unsolved} have no arm \
-                     solution (the arms cannot lay the forearms flat at the elbow points)"
+                     limits, {floor} put the body into the floor and {unsolved} have no \
+                     full-body solution (the arms cannot lay the forearms flat at the elbow \
+                     points, or the chain does not close with the arm's own humerus length)"
                 )
             };
             let _ = writeln!(out, "\nno pose is feasible at any scanned distance: {why}");
@@ -142,33 +141,42 @@ fn as_text(model: &CrawlModel, map: &Feasibility) -> String {
     out
 }
 
-/// Which joints and bodies fail the poses, over every scanned distance: the three most
-/// frequent of each, e.g. `  beyond its limits: LElbowRoll in 812 poses, ...`.
+/// Why the poses that close are not feasible, over every scanned distance: the joints beyond
+/// their limits and the lowest bodies in the floor (five of each, most first, with their pose
+/// counts), and the first pose without a full-body solution with its error.
 pub fn reasons(map: &Feasibility) -> String {
     let mut out = String::new();
-    for (what, pick) in [
-        (
-            "a joint furthest beyond its limits",
-            (|s| &s.limit_joints) as fn(&ElbowDistanceScan) -> &Vec<(String, usize)>,
-        ),
-        ("the body lowest in the floor", |s| &s.floor_bodies),
-    ] {
-        let mut total = std::collections::BTreeMap::<&str, usize>::new();
-        for scan in &map.scans {
-            for (name, n) in pick(scan) {
-                *total.entry(name.as_str()).or_insert(0) += n;
-            }
-        }
-        let mut total: Vec<(&str, usize)> = total.into_iter().collect();
-        total.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(b.0)));
-        if !total.is_empty() {
-            let top: Vec<String> = total
-                .iter()
-                .take(3)
-                .map(|(name, n)| format!("{name} in {n} poses"))
-                .collect();
-            let _ = writeln!(out, "  {what}: {}", top.join(", "));
-        }
+    let top = |list: &[(String, usize)]| {
+        list.iter()
+            .take(5)
+            .map(|(name, n)| format!("{name} ({n})"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let causes = &map.causes;
+    if !causes.joints_beyond_limits.is_empty() {
+        let _ = writeln!(
+            out,
+            "  joints beyond their limits (poses): {}",
+            top(&causes.joints_beyond_limits)
+        );
+    }
+    if !causes.bodies_in_floor.is_empty() {
+        let _ = writeln!(
+            out,
+            "  lowest body in the floor (poses within the limits): {}",
+            top(&causes.bodies_in_floor)
+        );
+    }
+    if let Some((p, d, message)) = &causes.first_unsolved {
+        let _ = writeln!(
+            out,
+            "  the first unsolved pose (theta3 {:.1}, theta4 {:.1}, alpha {:.1} deg, d_e \
+             {d:.3} m): {message}",
+            rad_to_deg(p[0]),
+            rad_to_deg(p[1]),
+            rad_to_deg(p[2])
+        );
     }
     out
 }
@@ -182,14 +190,14 @@ fn as_json(model: &CrawlModel, map: &Feasibility) -> serde_json::Value {
         "robot": model.robot.name(),
         "profile": model.profile.name,
         "axes": {"theta3": axis(0), "theta4": axis(1), "alpha": axis(2)},
+        "beyond_limits_by_joint": map.causes.joints_beyond_limits.iter().map(|(n, c)| json!({"joint": n, "poses": c})).collect::<Vec<_>>(),
+        "in_floor_by_body": map.causes.bodies_in_floor.iter().map(|(n, c)| json!({"body": n, "poses": c})).collect::<Vec<_>>(),
         "scans": map.scans.iter().map(|s| json!({
             "elbow_distance_m": s.elbow_distance_m,
             "feasible": s.feasible,
             "beyond_limits": s.beyond_limits,
             "in_floor": s.in_floor,
             "unsolved": s.unsolved,
-            "beyond_limits_by_joint": s.limit_joints.iter().map(|(n, c)| json!({"joint": n, "poses": c})).collect::<Vec<_>>(),
-            "in_floor_by_body": s.floor_bodies.iter().map(|(n, c)| json!({"body": n, "poses": c})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "suggestion": map.suggested_ranges().zip(map.suggestion).map(|(r, (grid, share))| json!({
             "elbow_distance_m": map.best.map(|i| map.scans[i].elbow_distance_m),

@@ -286,7 +286,9 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
     let mut profile = profile;
     let mut map_distance = None;
     if profile.grid.is_none() {
-        match crate::elbow_distance_cache::map_grid(robot.clone(), &profile, given) {
+        match crate::elbow_distance_cache::map_grid(robot.clone(), &profile, given)
+            .with_context(context)?
+        {
             Ok((grid, d, mapped)) => {
                 note_map_grid(&profile_spec, &grid, d, given.is_some(), mapped);
                 profile.grid = Some(grid);
@@ -294,8 +296,8 @@ pub fn load_crawl_model_for_search(choice: &CrawlModelChoice) -> Result<(LoadedC
             }
             // With d_e given, a pose or a motion needs no grid: only the commands that do
             // (table, optimize, run) refuse it, with this reason ([`setup::default_grid`]).
-            Err(e) if given.is_some() => eprintln!("note: {e:#}"),
-            Err(e) => return Err(e).with_context(context),
+            Err(why) if given.is_some() => eprintln!("note: {why}"),
+            Err(why) => return Err(anyhow::anyhow!(why)).with_context(context),
         }
     }
     let result = match (given.or(map_distance), &profile.grid) {
