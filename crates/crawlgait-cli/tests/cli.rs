@@ -224,9 +224,11 @@ fn bad_pose_inputs_exit_2_with_a_message() {
         args.extend(extra.iter().map(|s| s.to_string()));
         args
     };
+    fn refs(args: &[String]) -> Vec<&str> {
+        args.iter().map(String::as_str).collect()
+    }
     let check = |args: Vec<String>, needles: &[&str]| {
-        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-        fail(&refs, needles);
+        fail(&refs(&args), needles);
     };
     check(
         pose("NaN", "-7.5", "-60", &[]),
@@ -244,8 +246,27 @@ fn bad_pose_inputs_exit_2_with_a_message() {
     check(pose("20", "inf", "-60", &[]), &["--theta4", "finite"]);
     check(
         pose("20", "-7.5", "-60", &["--elbow-distance", "1.0"]),
-        &["unreachable"],
+        &["unreachable", "--elbow-distance in [", "closes this pose"],
     );
+    // The hint's interval does close the pose, and the alpha range it gives does at this d_e.
+    let message = fail(
+        &refs(&pose("20", "-7.5", "-60", &["--elbow-distance", "1.0"])),
+        &["--elbow-distance in ["],
+    );
+    let interval = message.split("--elbow-distance in [").nth(1).unwrap();
+    let (lo, rest) = interval.split_once(", ").unwrap();
+    let hi = rest.split(']').next().unwrap();
+    let mid = 0.5 * (lo.parse::<f64>().unwrap() + hi.parse::<f64>().unwrap());
+    succeed(&refs(&pose(
+        "20",
+        "-7.5",
+        "-60",
+        &["--elbow-distance", &mid.to_string()],
+    )));
+    let message = fail(&refs(&pose("20", "-7.5", "-170", &[])), &["--alpha in"]);
+    let range = message.split("--alpha in ").nth(1).unwrap();
+    let low_end = range.split("..").next().unwrap();
+    succeed(&refs(&pose("20", "-7.5", low_end, &[])));
     check(
         pose("20", "-7.5", "-60", &["--elbow-distance", "-1"]),
         &["--elbow-distance", "-1", "positive"],

@@ -188,6 +188,53 @@ pub fn is_embedded_robot(spec: &str) -> bool {
         .any(|name| spec.eq_ignore_ascii_case(name))
 }
 
+/// Which flag to change, and to what range, when the planar chain of `parameters` (rad) does not
+/// close above the floor at the model's `d_e`: the `--elbow-distance` interval that closes it,
+/// and the `--alpha` range (1 deg steps) that closes it at this `d_e`; empty when it closes.
+pub fn unreachable_hint(model: &CrawlModel, parameters: [f64; 3]) -> String {
+    let [theta3, theta4, alpha] = parameters;
+    if model.chain.solves(theta3, theta4, alpha) {
+        return String::new();
+    }
+    let g = &model.geometry;
+    let mut hints = Vec::new();
+    if let Some((a, b)) = crawlgait_core::kinematics::closed_chain::elbow_distance_interval(
+        g.lengths,
+        g.elbow_height,
+        theta3,
+        theta4,
+        alpha,
+    ) {
+        hints.push(format!(
+            "--elbow-distance in [{a:.4}, {b:.4}] m closes this pose"
+        ));
+    }
+    let alphas: Vec<i32> = (-175..=-5)
+        .filter(|&a| {
+            model.chain.solves(
+                theta3,
+                theta4,
+                crawlgait_core::units::deg_to_rad(f64::from(a)),
+            )
+        })
+        .collect();
+    if let (Some(lo), Some(hi)) = (alphas.first(), alphas.last()) {
+        let whole = alphas.len() == usize::try_from(hi - lo + 1).unwrap_or(0);
+        hints.push(format!(
+            "at this d_e, --alpha {} {lo}..{hi} deg closes it{}",
+            if whole { "in" } else { "within" },
+            if whole { "" } else { " (with gaps)" }
+        ));
+    }
+    if hints.is_empty() {
+        "no toe-to-elbow distance closes it at this alpha, nor any alpha in -175..-5 deg at \
+         this d_e: change --theta3 or --theta4"
+            .into()
+    } else {
+        hints.join("; ")
+    }
+}
+
 /// Says on standard error where a profile without a `[grid]` got its grid, stroke and `d_e`.
 fn note_map_grid(
     profile_spec: &str,

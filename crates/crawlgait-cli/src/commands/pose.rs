@@ -30,12 +30,18 @@ pub fn run(args: &PoseArgs) -> Result<()> {
         TOE_X,
     )
     .with_context(|| {
+        let hint = super::unreachable_hint(&loaded.model, parameters);
         format!(
-            "posing theta3 = {} deg, theta4 = {} deg, alpha = {} deg with d_e = {:.6} m",
+            "posing theta3 = {} deg, theta4 = {} deg, alpha = {} deg with d_e = {:.6} m{}",
             angles.theta3_deg,
             angles.theta4_deg,
             angles.alpha_deg,
-            loaded.elbow_distance()
+            loaded.elbow_distance(),
+            if hint.is_empty() {
+                String::new()
+            } else {
+                format!(" ({hint})")
+            }
         )
     })?;
     if let Some(path) = &args.svg {

@@ -32,9 +32,17 @@ pub fn run(args: &StaticsArgs) -> Result<()> {
     settings.validate(robot).context("--friction")?;
     let mut workspace = model.workspace();
     let pose = closed_chain_pose(model, &mut workspace, parameters, 0.0).with_context(|| {
+        let hint = super::unreachable_hint(model, parameters);
         format!(
-            "posing theta3 = {} deg, theta4 = {} deg, alpha = {} deg",
-            args.theta3_deg, args.theta4_deg, args.alpha_deg
+            "posing theta3 = {} deg, theta4 = {} deg, alpha = {} deg{}",
+            args.theta3_deg,
+            args.theta4_deg,
+            args.alpha_deg,
+            if hint.is_empty() {
+                String::new()
+            } else {
+                format!(" ({hint})")
+            }
         )
     })?;
     let mut contacts = Vec::new();
