@@ -9,8 +9,8 @@
 //! within every joint limit for alpha from about -40 to -85 deg.
 //!
 //! A resting pose is found at a given alpha by scanning theta3 in 2.5 deg and theta4 in 1.25 deg
-//! steps, then
-//! solving theta3 by bisection so that the lowest point of the trunk's collision shapes is
+//! steps over the ranges the knee's and hip's joint limits allow, then
+//! solving theta3 (regula falsi) so that the lowest point of the trunk's collision shapes is
 //! exactly on the floor. Of the candidates within the joint limits whose other shapes clear the
 //! floor, with a [`RestingPose::score`] of at least [`MIN_SCORE`] and resting on an allowed
 //! support, the rearmost or foremost is kept ([`RestingChoice`]).
@@ -258,7 +258,6 @@ fn contact_bodies(model: &CrawlModel) -> Vec<usize> {
     bodies
 }
 
-/// Every resting pose at `alpha` (one per theta4 of the scan and crossing).
 /// Why a scan found no resting pose: counted on the error path only ([`resting_pose`]).
 #[derive(Debug, Clone, Default)]
 struct Diagnosis {
@@ -386,10 +385,12 @@ fn scan_ranges_deg(model: &CrawlModel) -> [(f64, f64); 2] {
     [range(1, SCAN_STEP_DEG), range(2, THETA4_STEP_DEG)]
 }
 
+/// Every resting pose at `alpha` (one per theta4 of the scan and crossing).
 fn resting_poses_at(eval: &mut Evaluator<'_>, alpha: f64, out: &mut Vec<RestingPose>) {
     resting_poses_diagnosed(eval, alpha, out, None);
 }
 
+/// [`resting_poses_at`], counting into `diagnosis` why each crossing is or is not a pose.
 fn resting_poses_diagnosed(
     eval: &mut Evaluator<'_>,
     alpha: f64,
