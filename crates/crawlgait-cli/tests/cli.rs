@@ -35,6 +35,53 @@ fn robot_json_has_mass_dof_and_limits() {
     assert!(number(&knee["lower_rad"]) < number(&knee["upper_rad"]));
 }
 
+/// The collision shapes, as the model holds them: each sphere's zero-pose bounding box is its
+/// radius either side of its centre, each box's and cylinder's sizes are positive, and the
+/// shapes' lowest and highest points are the robot's (the Nao stands in its zero pose with its
+/// soles 0.3335 m below the torso frame).
+#[test]
+fn robot_lists_the_collision_shapes_with_their_sizes_and_extents() {
+    let value = json(&succeed(&["robot", "--json"]));
+    let shapes = value["collisions"].as_array().unwrap();
+    assert!(shapes.len() > 20, "{}", shapes.len());
+    let mut low = f64::INFINITY;
+    for shape in shapes {
+        let sizes: Vec<f64> = shape["sizes_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(number)
+            .collect();
+        assert!(sizes.iter().all(|&x| x > 0.0), "{shape}");
+        let min: Vec<f64> = shape["zero_pose_min_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(number)
+            .collect();
+        let max: Vec<f64> = shape["zero_pose_max_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(number)
+            .collect();
+        for k in 0..3 {
+            assert!(min[k] < max[k], "{shape}");
+            if shape["shape"] == "sphere" {
+                assert_abs_diff_eq!(max[k] - min[k], 2.0 * sizes[0], epsilon = 1e-12);
+            }
+        }
+        low = low.min(min[2]);
+    }
+    assert!(shapes.iter().any(|s| s["shape"] == "sphere"));
+    assert!((-0.36..-0.30).contains(&low), "{low}");
+    let text = succeed(&["robot"]);
+    assert!(
+        text.contains(&format!("{} collision shapes", shapes.len())),
+        "{text}"
+    );
+}
+
 #[test]
 fn robot_out_writes_what_it_prints() {
     let scratch = Scratch::new("robot-out");

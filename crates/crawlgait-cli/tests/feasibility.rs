@@ -127,6 +127,8 @@ fn romeo_poses_and_builds_a_table_with_its_drafted_profile() {
         pose["limit_violations"].as_array().unwrap().is_empty(),
         "{pose}"
     );
+    // Its profile's `palm = "up"` levels both hands within the wrists' limits.
+    assert_eq!(pose["unlevel_wrists"], serde_json::json!([]), "{pose}");
     assert!(number(&pose["lowest_point_m"]) > -1e-3, "{pose}");
     for contact in pose["contacts"].as_array().unwrap() {
         assert!(number(&contact["world_m"][2]).abs() < 1e-6, "{contact}");
@@ -159,6 +161,103 @@ fn romeo_poses_and_builds_a_table_with_its_drafted_profile() {
     assert!(output.status.success(), "{err}");
     assert!(err.contains("has no [grid]"), "{err}");
     assert!(out.contains("infeasible 0, unreachable 0"), "{out}");
+}
+
+/// Issue #14 item 8: the official Nao H25 V5 URDF (`../shared`, no meshes) with the profile in
+/// `examples/robots/nao.toml` poses like the embedded Nao (the same contacts on the floor, the
+/// same lowest and highest points) and builds a small table whose torques are the embedded
+/// Nao's.
+#[test]
+fn the_official_nao_urdf_poses_and_builds_a_table_with_the_example_profile() {
+    let Some(shared) = std::env::var_os("CRAWLGAIT_SHARED") else {
+        eprintln!("note: CRAWLGAIT_SHARED is not set; skipping the official Nao URDF");
+        return;
+    };
+    let urdf = std::path::PathBuf::from(shared).join("robots/nao/nao-h25-v50.urdf");
+    let profile = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/robots/nao.toml"
+    );
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("official-nao");
+    std::fs::create_dir_all(&dir).unwrap();
+    let pose_args = [
+        "--theta3",
+        "20",
+        "--theta4",
+        "-7.5",
+        "--alpha",
+        "-60",
+        "--elbow-distance",
+        "0.41",
+    ];
+    let grid = [
+        "--theta3",
+        "0:20:10",
+        "--theta4",
+        "-20:0:10",
+        "--alpha",
+        "-80:-40:20",
+        "--elbow-distance",
+        "0.41",
+    ];
+    let mut poses = Vec::new();
+    let mut tables = Vec::new();
+    for (name, robot) in [("official", s(&urdf)), ("embedded", "nao")] {
+        let mut args = vec!["pose", "--robot", robot, "--profile", profile, "--json"];
+        args.extend(pose_args);
+        poses.push(json(&succeed(&args)));
+        let table = dir.join(format!("{name}.csv"));
+        let mut args = vec![
+            "table",
+            "--robot",
+            robot,
+            "--profile",
+            profile,
+            "--out",
+            s(&table),
+        ];
+        args.extend(grid);
+        let out = succeed(&args);
+        assert!(
+            out.contains("ok 27, infeasible 0, unreachable 0"),
+            "{name}: {out}"
+        );
+        tables.push(std::fs::read_to_string(&table).unwrap());
+    }
+    for field in ["lowest_point_m", "highest_point_m"] {
+        let (a, b) = (number(&poses[0][field]), number(&poses[1][field]));
+        assert!((a - b).abs() < 1e-9, "{field}: official {a}, embedded {b}");
+    }
+    for contact in poses[0]["contacts"].as_array().unwrap() {
+        assert!(number(&contact["world_m"][2]).abs() < 1e-9, "{contact}");
+    }
+    // The same torques, row by row, to 1e-9 N m, joint by joint (the official file has more
+    // joints: the fingers, whose own bodies turn the hands' torques by 1e-7 N m; the embedded
+    // Nao welds them to the hands).
+    let columns = |t: &str| -> std::collections::BTreeMap<String, Vec<f64>> {
+        let mut lines = t.lines().filter(|l| !l.starts_with('#'));
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let mut map: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+        for line in lines {
+            for (name, x) in header.iter().zip(line.split(',')) {
+                if name.ends_with("_nm") {
+                    map.entry(name.clone())
+                        .or_default()
+                        .push(x.parse().unwrap());
+                }
+            }
+        }
+        map
+    };
+    let (official, embedded) = (columns(&tables[0]), columns(&tables[1]));
+    assert_eq!(embedded.len(), 25);
+    for (joint, values) in embedded.iter().filter(|(j, _)| !j.ends_with("Hand_nm")) {
+        let other = &official[joint];
+        assert_eq!(values.len(), 27);
+        for (x, y) in values.iter().zip(other) {
+            assert!((x - y).abs() < 1e-9, "{joint}: embedded {x}, official {y}");
+        }
+    }
 }
 
 /// Issue #14 item 5: a profile without a `[grid]` gets its grid, stroke and d_e from the robot's

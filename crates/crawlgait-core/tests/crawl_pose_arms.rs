@@ -491,3 +491,83 @@ fn a_root_frame_turned_half_a_turn_is_refused_with_the_reason() {
         "{message}"
     );
 }
+
+/// The wrists level the hands either way up: with the profile's `arm.palm = "up"` each wrist
+/// turns its hand half a turn from the default's, so the hand's z axis points straight down
+/// where it pointed straight up (the forearms lie flat), and every other joint is the same. A
+/// wrist whose limits keep it from levelling the hand is held at the limit and named by the
+/// pose, with the angle it would need beyond them.
+#[test]
+fn the_wrists_level_the_hands_palm_down_or_palm_up() {
+    use crawlgait_core::kinematics::profile::Palm;
+    let (down, _) = CrawlModel::nao().unwrap();
+    let down = down.with_elbow_distance(0.41).unwrap();
+    let mut profile = RobotProfile::nao();
+    profile.arm.palm = Palm::Up;
+    let (up, _) = CrawlModel::new(nao(), profile, ElbowDistance::Given(0.41)).unwrap();
+    let wrists = up
+        .arm_layout
+        .wrists
+        .expect("the Nao's profile names its wrists");
+    let robot = &up.robot;
+    let mut ws = up.workspace();
+    let (mut level, mut held) = (0, 0);
+    for theta3 in [-5.0, 10.0, 25.0, 40.0] {
+        for theta4 in [-30.0, -15.0, 0.0, 15.0] {
+            for alpha in [-88.0, -75.0, -60.0, -45.0] {
+                let label = format!("{theta3}, {theta4}, {alpha} deg");
+                let parameters = radians([theta3, theta4, alpha]);
+                let Ok(a) = closed_chain_pose(&down, &mut ws, parameters, TOE_X) else {
+                    continue;
+                };
+                let b = closed_chain_pose(&up, &mut ws, parameters, TOE_X).unwrap();
+                for (j, (qa, qb)) in a.q.iter().zip(&b.q).enumerate() {
+                    if !wrists.contains(&j) {
+                        assert_eq!(
+                            qa.to_bits(),
+                            qb.to_bits(),
+                            "{label}: {}",
+                            robot.joints()[j].name
+                        );
+                    }
+                }
+                for (pose, sign) in [(&a, 1.0), (&b, -1.0)] {
+                    let mut check = crawlgait_core::model::Workspace::new(robot);
+                    crawlgait_core::kinematics::forward::forward_kinematics(
+                        robot, &mut check, &pose.base, &pose.q,
+                    );
+                    for &w in &wrists {
+                        let joint = &robot.joints()[w];
+                        let hand_z = check.body_placements[joint.child_body].rotation
+                            * nalgebra::Vector3::z();
+                        let limits = joint.limits;
+                        match pose.unlevel_wrists.iter().find(|(j, _)| *j == w) {
+                            None => {
+                                level += 1;
+                                assert!(
+                                    (sign * hand_z.z - 1.0).abs() < 1e-6,
+                                    "{label}: {} leaves the hand's z at {}",
+                                    joint.name,
+                                    hand_z.z
+                                );
+                            }
+                            Some(&(_, needed)) => {
+                                held += 1;
+                                let at = pose.q[w];
+                                assert!(
+                                    [limits.lower, limits.upper]
+                                        .iter()
+                                        .any(|l| l.to_bits() == at.to_bits()),
+                                    "{label}"
+                                );
+                                assert!(needed < limits.lower || needed > limits.upper);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    println!("wrists: {level} hands level, {held} wrists held at a limit");
+    assert!(level > 100, "{level}");
+}

@@ -4,8 +4,9 @@ use std::fmt::Write;
 
 use anyhow::{Context, Result};
 use crawlgait_core::kinematics::closed_chain::CLOSED_CHAIN_POINT_NAMES;
-use crawlgait_core::kinematics::crawl_model::CrawlModel;
+use crawlgait_core::kinematics::crawl_model::{CrawlModel, wrap_angle};
 use crawlgait_core::kinematics::crawl_pose::{ContactPoint, CrawlPose, closed_chain_pose};
+use crawlgait_core::kinematics::profile::Palm;
 use crawlgait_core::units::rad_to_deg;
 use serde_json::{Value, json};
 
@@ -155,6 +156,17 @@ pub fn pose_fields(model: &CrawlModel, pose: &CrawlPose) -> Value {
         "lowest_point_m": pose.lowest_point,
         "lowest_body": robot_body_name(model, pose.lowest_body),
         "limit_violations": pose.limit_violations,
+        "unlevel_wrists": unlevel_wrists(model, pose)
+            .iter()
+            .map(|w| json!({
+                "joint": w.joint,
+                "held_rad": w.held_rad,
+                "level_rad": w.level_rad,
+                "other_palm": w.other_palm_value,
+                "other_level_rad": w.other_level_rad,
+                "other_within_limits": w.other_within_limits,
+            }))
+            .collect::<Vec<_>>(),
     })
 }
 
@@ -248,7 +260,66 @@ fn pose_text(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> String {
     } else {
         let _ = writeln!(s, "limit violations: {}", pose.limit_violations.join(", "));
     }
+    for w in unlevel_wrists(model, pose) {
+        let _ = writeln!(
+            s,
+            "hand not level: {} held at {:.1} deg (its limits {:.1}..{:.1}); levelling the hand \
+             {} needs {:.1} deg, {} {:.1} deg{}",
+            w.joint,
+            rad_to_deg(w.held_rad),
+            rad_to_deg(w.limits_rad[0]),
+            rad_to_deg(w.limits_rad[1]),
+            w.palm,
+            rad_to_deg(w.level_rad),
+            w.other_palm,
+            rad_to_deg(w.other_level_rad),
+            if w.other_within_limits {
+                format!(
+                    ", within its limits: set `palm = \"{}\"` in the profile's [arm]",
+                    w.other_palm_value
+                )
+            } else {
+                ", beyond them too".into()
+            }
+        );
+    }
     s
+}
+
+/// A wrist held at its limit short of levelling its hand, for the pose's text and JSON.
+struct UnlevelWrist {
+    joint: String,
+    held_rad: f64,
+    limits_rad: [f64; 2],
+    /// `palm down` or `palm up`: the profile's way.
+    palm: &'static str,
+    level_rad: f64,
+    other_palm: &'static str,
+    other_palm_value: &'static str,
+    other_level_rad: f64,
+    other_within_limits: bool,
+}
+
+fn unlevel_wrists(model: &CrawlModel, pose: &CrawlPose) -> Vec<UnlevelWrist> {
+    let up = model.profile.arm.palm == Palm::Up;
+    pose.unlevel_wrists
+        .iter()
+        .map(|&(j, level)| {
+            let l = model.robot.joints()[j].limits;
+            let other = wrap_angle(level + std::f64::consts::PI);
+            UnlevelWrist {
+                joint: model.robot.joints()[j].name.clone(),
+                held_rad: pose.q[j],
+                limits_rad: [l.lower, l.upper],
+                palm: if up { "palm up" } else { "palm down" },
+                level_rad: level,
+                other_palm: if up { "palm down" } else { "palm up" },
+                other_palm_value: if up { "down" } else { "up" },
+                other_level_rad: other,
+                other_within_limits: l.lower <= other && other <= l.upper,
+            }
+        })
+        .collect()
 }
 
 fn side_view(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> SideView {

@@ -4,8 +4,9 @@ use std::fmt::Write;
 
 use anyhow::Result;
 use crawlgait_core::kinematics::center_of_mass::center_of_mass;
+use crawlgait_core::kinematics::crawl_pose::shape_half_extent;
 use crawlgait_core::kinematics::forward::frame_placement;
-use crawlgait_core::model::{JointKind, RobotModel, Workspace};
+use crawlgait_core::model::{Collision, JointKind, RobotModel, Shape, Workspace};
 use serde_json::json;
 
 use crate::args::RobotArgs;
@@ -44,6 +45,31 @@ fn finite_or_null(x: f64) -> serde_json::Value {
     }
 }
 
+/// A collision shape's kind and its sizes (m): a box's full edge lengths, a sphere's radius, a
+/// cylinder's radius and length.
+fn shape_sizes(shape: Shape) -> (&'static str, Vec<f64>) {
+    match shape {
+        Shape::Box { half_extents } => ("box", half_extents.iter().map(|h| 2.0 * h).collect()),
+        Shape::Sphere { radius } => ("sphere", vec![radius]),
+        Shape::Cylinder { radius, length } => ("cylinder", vec![radius, length]),
+    }
+}
+
+/// The shape's centre in its body's frame and its bounding box in the zero pose (root at the
+/// origin): `(centre_in_body, [min, max])` (m).
+fn shape_extent(ws: &Workspace, c: &Collision) -> ([f64; 3], [[f64; 3]; 2]) {
+    let local = c.placement.translation.vector;
+    let placement = ws.body_placements[c.body] * c.placement;
+    let centre = placement.translation.vector;
+    let mut bounds = [[0.0; 3]; 2];
+    for axis in 0..3 {
+        let half = shape_half_extent(c.shape, placement.rotation.matrix(), axis);
+        bounds[0][axis] = centre[axis] - half;
+        bounds[1][axis] = centre[axis] + half;
+    }
+    ([local.x, local.y, local.z], bounds)
+}
+
 fn describe_json(model: &RobotModel) -> serde_json::Value {
     let (ws, com) = zero_pose(model);
     let joints: Vec<_> = model
@@ -74,6 +100,23 @@ fn describe_json(model: &RobotModel) -> serde_json::Value {
             json!({"name": f.name, "body": model.bodies()[f.body].name, "zero_pose_position_m": [p.x, p.y, p.z]})
         })
         .collect();
+    let collisions: Vec<_> = model
+        .collisions()
+        .iter()
+        .map(|c| {
+            let (kind, sizes) = shape_sizes(c.shape);
+            let (centre, [min, max]) = shape_extent(&ws, c);
+            json!({
+                "link": c.link,
+                "body": model.bodies()[c.body].name,
+                "shape": kind,
+                "sizes_m": sizes,
+                "centre_in_body_m": centre,
+                "zero_pose_min_m": min,
+                "zero_pose_max_m": max,
+            })
+        })
+        .collect();
     json!({
         "name": model.name(),
         "source": model.source(),
@@ -84,11 +127,12 @@ fn describe_json(model: &RobotModel) -> serde_json::Value {
         "zero_pose_frame": model.bodies()[0].name,
         "joints": joints,
         "frames": frames,
+        "collisions": collisions,
     })
 }
 
 fn describe_text(model: &RobotModel) -> String {
-    let (_, com) = zero_pose(model);
+    let (ws, com) = zero_pose(model);
     let mut s = String::new();
     let _ = writeln!(s, "robot {} ({})", model.name(), model.source());
     let _ = writeln!(
@@ -141,5 +185,35 @@ fn describe_text(model: &RobotModel) -> String {
     let _ = writeln!(s);
     let names: Vec<&str> = model.frames().iter().map(|f| f.name.as_str()).collect();
     let _ = writeln!(s, "{} frames: {}", names.len(), names.join(", "));
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "{} collision shapes (sizes: a box's edges, a sphere's radius, a cylinder's radius and \
+         length; the centre in the body's frame; the bounding box in the zero pose, in the {} \
+         frame; all m):",
+        model.collisions().len(),
+        model.bodies()[0].name
+    );
+    let _ = writeln!(
+        s,
+        "{:<22} {:<9} {:<26} {:<29} {:<29} {:<29}",
+        "body", "shape", "sizes_m", "centre_in_body_m", "zero_pose_min_m", "zero_pose_max_m"
+    );
+    let triple = |v: [f64; 3]| format!("{:>8.4} {:>8.4} {:>8.4}", v[0], v[1], v[2]);
+    for c in model.collisions() {
+        let (kind, sizes) = shape_sizes(c.shape);
+        let (centre, [min, max]) = shape_extent(&ws, c);
+        let sizes: Vec<String> = sizes.iter().map(|x| format!("{x:.4}")).collect();
+        let _ = writeln!(
+            s,
+            "{:<22} {:<9} {:<26} {:<29} {:<29} {:<29}",
+            model.bodies()[c.body].name,
+            kind,
+            sizes.join(" "),
+            triple(centre),
+            triple(min),
+            triple(max)
+        );
+    }
     s
 }

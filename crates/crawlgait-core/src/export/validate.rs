@@ -172,6 +172,19 @@ impl Trajectory {
             };
             for (i, (row, &t)) in self.angles_rad.iter().zip(&self.times_s).enumerate() {
                 let angle = row[j];
+                if bound.velocity_rad_s == 0.0
+                    && (angle - self.angles_rad[0][j]).abs() > LIMIT_TOLERANCE_RAD
+                {
+                    return Err(Error::invalid_parameter(
+                        format!("angle of {name} at t = {t} s (row {i})"),
+                        angle,
+                        format!(
+                            "the joint's speed limit is 0 (it may not move), and it moves from \
+                             {} rad at the first row",
+                            self.angles_rad[0][j]
+                        ),
+                    ));
+                }
                 if angle < bound.lower_rad - LIMIT_TOLERANCE_RAD
                     || angle > bound.upper_rad + LIMIT_TOLERANCE_RAD
                 {
@@ -189,7 +202,7 @@ impl Trajectory {
     }
 }
 
-/// A bound must be finite with `lower <= upper` and a positive speed limit.
+/// A bound must be finite with `lower <= upper` and a speed limit that is not negative.
 fn check_bound(bound: &JointBounds) -> Result<()> {
     for (field, value) in [
         ("lower_rad", bound.lower_rad),
@@ -210,11 +223,12 @@ fn check_bound(bound: &JointBounds) -> Result<()> {
             "lower limit above upper limit",
         ));
     }
-    if bound.velocity_rad_s <= 0.0 {
+    if bound.velocity_rad_s < 0.0 {
         return Err(Error::invalid_parameter(
             format!("bounds of {} velocity_rad_s", bound.name),
             bound.velocity_rad_s,
-            "must be positive",
+            "must not be negative (0: a joint that does not move, as URDFs give a hand's \
+             unactuated joints)",
         ));
     }
     Ok(())
@@ -316,8 +330,18 @@ mod tests {
         b[0].lower_rad = 2.0;
         assert!(good().validate(&b).is_err());
         let mut b = bounds();
-        b[1].velocity_rad_s = 0.0;
+        b[1].velocity_rad_s = -1.0;
         assert!(good().validate(&b).is_err());
+        // A speed limit of 0: the joint may not move.
+        let mut b = bounds();
+        b[1].velocity_rad_s = 0.0;
+        let e = good().validate(&b).unwrap_err().to_string();
+        assert!(e.contains("RAnklePitch") && e.contains("0.25 s"), "{e}");
+        let mut still = good();
+        for row in &mut still.angles_rad {
+            row[1] = 0.1;
+        }
+        still.validate(&b).unwrap();
         let mut b = bounds();
         b.push(b[0].clone());
         assert!(good().validate(&b).is_err());

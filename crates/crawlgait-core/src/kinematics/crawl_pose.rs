@@ -10,7 +10,7 @@ use super::center_of_mass::center_of_mass;
 use super::closed_chain::ClosedChainPose;
 use super::crawl_model::{CrawlModel, wrap_angle};
 use super::forward::{forward_kinematics, frame_placement};
-use super::profile::ArmMethod;
+use super::profile::{ArmMethod, Palm};
 use crate::model::{RobotModel, Shape, Workspace};
 use crate::{Error, Result};
 
@@ -54,6 +54,9 @@ pub struct CrawlPose {
     pub lowest_body: usize,
     /// Joints beyond their URDF limits (names).
     pub limit_violations: Vec<String>,
+    /// The wrists held at a limit, short of levelling the hand: `(joint, the angle it would
+    /// need (rad))` ([`unlevel_wrists`]).
+    pub unlevel_wrists: Vec<(usize, f64)>,
 }
 
 /// Tolerance (rad) for reporting a joint beyond its limits.
@@ -299,31 +302,64 @@ pub fn limit_excess(robot: &RobotModel, j: usize, value: f64) -> f64 {
     (l.lower - value).max(value - l.upper).max(0.0)
 }
 
-/// Turns each wrist so the hand is level (its local z up), when the profile names wrist joints.
+/// Turns each wrist so the hand is level, when the profile names wrist joints: its local z up
+/// (palm down on the Nao), or down with the profile's `arm.palm = "up"`; clamped at the wrist's
+/// limits where they do not allow it ([`unlevel_wrists`] names them).
 fn level_hands(model: &CrawlModel, ws: &mut Workspace, base: &IsometryMatrix3<f64>, q: &mut [f64]) {
     let Some(wrists) = model.arm_layout.wrists else {
         return;
     };
     forward_kinematics(&model.robot, ws, base, q);
     for (side, &w) in wrists.iter().enumerate() {
-        let joint = &model.robot.joints()[w];
-        let frame = ws.body_placements[joint.parent_body] * joint.origin;
-        let (c1, c2) = (
-            (frame.rotation * Vector3::z()).z,
-            (frame.rotation * Vector3::y()).z,
-        );
-        q[w] = model.arm_layout.wrist_axis_sign[side] * (-c2).atan2(c1);
-        let excess = limit_excess(&model.robot, w, q[w]);
-        if excess > 0.0 {
-            let l = model.robot.joints()[w].limits;
-            q[w] = q[w].clamp(l.lower, l.upper);
-        }
+        let l = model.robot.joints()[w].limits;
+        q[w] = level_angle(model, ws, side, w).clamp(l.lower, l.upper);
     }
+}
+
+/// The angle (rad) of wrist joint `w` of arm `side` that levels its hand the profile's way up,
+/// its parent's placement in `ws`.
+fn level_angle(model: &CrawlModel, ws: &Workspace, side: usize, w: usize) -> f64 {
+    let joint = &model.robot.joints()[w];
+    let frame = ws.body_placements[joint.parent_body] * joint.origin;
+    let (c1, c2) = (
+        (frame.rotation * Vector3::z()).z,
+        (frame.rotation * Vector3::y()).z,
+    );
+    let (c1, c2) = match model.profile.arm.palm {
+        Palm::Down => (c1, c2),
+        Palm::Up => (-c1, -c2),
+    };
+    model.arm_layout.wrist_axis_sign[side] * (-c2).atan2(c1)
+}
+
+/// The wrist joints that their limits keep from levelling the hand the profile's way up, with
+/// the angle (rad) each would need, `ws` holding the forward kinematics of the configuration:
+/// `[]` when every hand is level.
+pub fn unlevel_wrists(model: &CrawlModel, ws: &Workspace) -> Vec<(usize, f64)> {
+    let Some(wrists) = model.arm_layout.wrists else {
+        return Vec::new();
+    };
+    wrists
+        .iter()
+        .enumerate()
+        .map(|(side, &w)| (w, level_angle(model, ws, side, w)))
+        .filter(|&(w, level)| limit_excess(&model.robot, w, level) > 0.0)
+        .collect()
 }
 
 /// Half the vertical extent of `shape` placed with rotation `rotation` (world z row used).
 pub fn shape_half_height(shape: Shape, rotation: &nalgebra::Matrix3<f64>) -> f64 {
-    let row = [rotation[(2, 0)], rotation[(2, 1)], rotation[(2, 2)]];
+    shape_half_extent(shape, rotation, 2)
+}
+
+/// Half the extent along world axis `axis` (0 x, 1 y, 2 z) of `shape` placed with rotation
+/// `rotation`: the half width of its axis-aligned bounding box there.
+pub fn shape_half_extent(shape: Shape, rotation: &nalgebra::Matrix3<f64>, axis: usize) -> f64 {
+    let row = [
+        rotation[(axis, 0)],
+        rotation[(axis, 1)],
+        rotation[(axis, 2)],
+    ];
     match shape {
         Shape::Box { half_extents } => (0..3).map(|k| row[k].abs() * half_extents[k]).sum::<f64>(),
         Shape::Sphere { radius } => radius,
@@ -355,9 +391,19 @@ pub fn collision_height_range_of(
 /// The body whose collision shape reaches lowest, after forward kinematics (the first of equals;
 /// body 0 when the robot has no shape).
 pub fn lowest_collision_body(robot: &RobotModel, ws: &Workspace) -> usize {
+    lowest_collision_body_of(robot, ws, |_| true)
+}
+
+/// The body, of those `keep` accepts, whose collision shape reaches lowest after forward
+/// kinematics (the first of equals; body 0 when none has a shape).
+pub fn lowest_collision_body_of(
+    robot: &RobotModel,
+    ws: &Workspace,
+    keep: impl Fn(usize) -> bool,
+) -> usize {
     let mut low = f64::INFINITY;
     let mut body = 0;
-    for c in robot.collisions() {
+    for c in robot.collisions().iter().filter(|c| keep(c.body)) {
         let placement = ws.body_placements[c.body] * c.placement;
         let bottom = placement.translation.vector.z
             - shape_half_height(c.shape, placement.rotation.matrix());
@@ -445,5 +491,6 @@ pub fn closed_chain_pose(
         highest_point,
         lowest_point,
         lowest_body: lowest_collision_body(&model.robot, ws),
+        unlevel_wrists: unlevel_wrists(model, ws),
     })
 }

@@ -91,12 +91,35 @@ pub struct ArmJoints {
     pub wrist_yaw: Option<String>,
 }
 
+/// Which way up the wrist yaw joints level the hands on the floor.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Palm {
+    /// The hand's local z up (palm down on the Nao).
+    #[default]
+    Down,
+    /// Half a turn from `down`: for a wrist whose limits cannot level the hand the other way
+    /// (Romeo's wrist roll stops 60 deg short of it).
+    Up,
+}
+
+impl Palm {
+    fn is_down(&self) -> bool {
+        *self == Palm::Down
+    }
+}
+
 /// The arm section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmProfile {
     /// Closed form or numerical.
     pub method: ArmMethod,
+    /// Which way up the wrist yaw joints level the hands (`down` when omitted). A wrist that
+    /// cannot level its hand this way within its limits is held at the limit, and `crawlgait
+    /// pose` says so.
+    #[serde(default, skip_serializing_if = "Palm::is_down")]
+    pub palm: Palm,
     /// Forearm-to-forearm distance d_f (m), elbow axis to elbow axis.
     pub forearm_spacing_m: f64,
     /// Left arm joints.

@@ -30,10 +30,42 @@ pub(super) struct PlantedArm {
     /// The tip frame's axis that is level and sideways in that pose (world y), in the frame's
     /// own coordinates.
     lateral: Vector3<f64>,
+    /// The shoulder pitch joint's origin's distance from the tip in that pose (m).
+    reach_m: f64,
+}
+
+/// `"; beyond its limits: J (x deg, limits a..b), ..."` for the arm joints of `q` beyond their
+/// limits (the solver does not hold them), or `""`.
+fn limits_note(model: &CrawlModel, joints: &[usize], q: &[f64]) -> String {
+    let beyond: Vec<String> = joints
+        .iter()
+        .filter_map(|&j| {
+            let joint = &model.robot.joints()[j];
+            let l = joint.limits;
+            (!l.contains(q[j], 1e-9)).then(|| {
+                format!(
+                    "{} {:.1} deg (limits {:.1}..{:.1})",
+                    joint.name,
+                    q[j].to_degrees(),
+                    l.lower.to_degrees(),
+                    l.upper.to_degrees()
+                )
+            })
+        })
+        .collect();
+    if beyond.is_empty() {
+        String::new()
+    } else {
+        format!("; beyond its limits there: {}", beyond.join(", "))
+    }
 }
 
 /// The residual norm a solution must reach (m and direction cosines).
 const TOLERANCE: f64 = 1e-10;
+/// How far (rad) the planted forearm's heading may turn from the direction of travel when the
+/// arm cannot hold it with the tip's point and the hand's level (2 deg: the elbow then swings
+/// sideways by 3.5 % of the tip's distance).
+const MAX_HEADING_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
 impl PlantedArm {
     /// The arm of `side` as it stands in the configuration `q` with root `base`.
@@ -52,7 +84,9 @@ impl PlantedArm {
         forward_kinematics(&model.robot, ws, base, q);
         let tip = model.frames.hand_tips[side];
         let placement = frame_placement(&model.robot, ws, tip);
+        let shoulder = ws.joint_origins[model.joints.planar[3][side]].coords;
         Self {
+            reach_m: (shoulder - placement.translation.vector).norm(),
             side,
             start: joints.iter().map(|&j| q[j]).collect(),
             joints,
@@ -92,6 +126,31 @@ impl PlantedArm {
         [d.x, d.y, d.z, axis.y, lateral.z]
     }
 
+    /// The forward-difference Jacobian of the first `rows` residuals `r` (at `q`) over the
+    /// side's arm joints.
+    fn jacobian(
+        &self,
+        model: &CrawlModel,
+        ws: &mut Workspace,
+        base: &IsometryMatrix3<f64>,
+        q: &mut [f64],
+        r: &[f64; 5],
+        rows: usize,
+    ) -> DMatrix<f64> {
+        let mut jac = DMatrix::<f64>::zeros(rows, self.joints.len());
+        for (c, &j) in self.joints.iter().enumerate() {
+            let h = 1e-7;
+            let keep = q[j];
+            q[j] = keep + h;
+            let rh = self.residual(model, ws, base, q);
+            q[j] = keep;
+            for k in 0..rows {
+                jac[(k, c)] = (rh[k] - r[k]) / h;
+            }
+        }
+        jac
+    }
+
     /// Sets the side's arm joints in `q` so that the arm stands as it did with the root at
     /// `base` (every other joint as given), starting from `warm` (values of
     /// [`PlantedArm::joints`]), and leaves `ws` with that configuration's forward kinematics.
@@ -118,17 +177,7 @@ impl PlantedArm {
             if iterations > 40 {
                 break;
             }
-            let mut jac = DMatrix::<f64>::zeros(m, n);
-            for (c, &j) in self.joints.iter().enumerate() {
-                let h = 1e-7;
-                let keep = q[j];
-                q[j] = keep + h;
-                let rh = self.residual(model, ws, base, q);
-                q[j] = keep;
-                for k in 0..m {
-                    jac[(k, c)] = (rh[k] - r[k]) / h;
-                }
-            }
+            let jac = self.jacobian(model, ws, base, q, &r, m);
             let rv = DVector::from_row_slice(&r[..m]);
             let Some(step) = (jac.transpose() * &jac).lu().solve(&(jac.transpose() * rv)) else {
                 break;
@@ -151,15 +200,105 @@ impl PlantedArm {
         let miss = norm(&r);
         // A NaN residual fails too.
         if miss.is_nan() || miss > 1e-7 {
+            // The strict solution's joints, for the message if the relaxed one fails too.
+            let strict: Vec<f64> = self.joints.iter().map(|&j| q[j]).collect();
+            for (&j, &v) in self.joints.iter().zip(warm) {
+                q[j] = v;
+            }
+            if self
+                .solve_heading_relaxed(model, ws, base, q)
+                .is_some_and(|heading| heading <= MAX_HEADING_RAD)
+            {
+                forward_kinematics(&model.robot, ws, base, q);
+                return Ok(());
+            }
+            for (&j, &v) in self.joints.iter().zip(&strict) {
+                q[j] = v;
+            }
+            let r = self.residual(model, ws, base, q);
             return Err(Error::Solver {
                 what: "the crawl cycle's planted arm".into(),
                 message: format!(
-                    "the arm cannot keep its hand tip on the floor where the raise pose puts \
-                     it while the trunk turns (residual {miss:.3e})"
+                    "the {} arm cannot keep its hand tip on the floor where the raise pose puts \
+                     it while the trunk turns (residual {miss:.3e}: the tip {:.1} mm from its \
+                     point, the forearm's heading {:.2} deg off the direction of travel, the \
+                     hand {:.2} deg off level; the shoulder pitch axis {:.1} mm from the tip, \
+                     {:.1} mm in the raise pose; with the tip and level held, the heading cannot \
+                     come within {:.1} deg){}",
+                    ["left", "right"][self.side],
+                    1e3 * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt(),
+                    r[3].clamp(-1.0, 1.0).asin().to_degrees().abs(),
+                    r[4].clamp(-1.0, 1.0).asin().to_degrees().abs(),
+                    1e3 * (ws.joint_origins[self.joints[0]].coords - self.target).norm(),
+                    1e3 * self.reach_m,
+                    MAX_HEADING_RAD.to_degrees(),
+                    limits_note(model, &self.joints, q),
                 ),
             });
         }
         forward_kinematics(&model.robot, ws, base, q);
         Ok(())
+    }
+
+    /// The fallback of [`PlantedArm::solve`] for an arm that cannot keep all five constraints
+    /// (Romeo's shoulder pitch, tilted 26.5 deg, turns the forearm's heading as the trunk turns):
+    /// the tip's point and the hand's level held exactly, the heading's error made as small as
+    /// the arm allows (Gauss-Newton with the heading in the null space of the held constraints).
+    /// Sets the arm's joints in `q` and returns the heading's error (rad), `None` when the held
+    /// constraints are not met.
+    fn solve_heading_relaxed(
+        &self,
+        model: &CrawlModel,
+        ws: &mut Workspace,
+        base: &IsometryMatrix3<f64>,
+        q: &mut [f64],
+    ) -> Option<f64> {
+        let n = self.joints.len();
+        let held: &[usize] = if n >= 5 { &[0, 1, 2, 4] } else { &[0, 1, 2] };
+        let held_norm = |r: &[f64; 5]| held.iter().map(|&k| r[k] * r[k]).sum::<f64>().sqrt();
+        // Held constraints weigh a thousand times the heading's.
+        let merit = |r: &[f64; 5]| 1e3 * held_norm(r) + r[3].abs();
+        let mut r = self.residual(model, ws, base, q);
+        for _ in 0..60 {
+            let jac = self.jacobian(model, ws, base, q, &r, 5);
+            let jh = DMatrix::from_fn(held.len(), n, |i, c| jac[(held[i], c)]);
+            let js = DMatrix::from_fn(1, n, |_, c| jac[(3, c)]);
+            let rh = DVector::from_iterator(held.len(), held.iter().map(|&k| r[k]));
+            let pinv = jh.clone().pseudo_inverse(1e-12).ok()?;
+            let primary = -(&pinv * &rh);
+            let null = DMatrix::<f64>::identity(n, n) - &pinv * &jh;
+            let jsn = &js * &null;
+            let mut step = primary.clone();
+            let denom = jsn.norm_squared();
+            if denom > 1e-18 {
+                step += jsn.transpose() * (-(r[3] + (&js * &primary)[0]) / denom);
+            }
+            if step.norm() < 1e-13 {
+                break;
+            }
+            let before: Vec<f64> = self.joints.iter().map(|&j| q[j]).collect();
+            let mut scale = 1.0;
+            loop {
+                for (c, &j) in self.joints.iter().enumerate() {
+                    q[j] = before[c] + scale * step[c];
+                }
+                let trial = self.residual(model, ws, base, q);
+                if merit(&trial) < merit(&r) {
+                    r = trial;
+                    break;
+                }
+                scale *= 0.5;
+                if scale < 1e-4 {
+                    for (c, &j) in self.joints.iter().enumerate() {
+                        q[j] = before[c];
+                    }
+                    break;
+                }
+            }
+            if scale < 1e-4 {
+                break;
+            }
+        }
+        (held_norm(&r) <= 1e-9).then(|| r[3].clamp(-1.0, 1.0).asin().abs())
     }
 }

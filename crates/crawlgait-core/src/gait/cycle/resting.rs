@@ -18,7 +18,7 @@
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::crawl_pose::{
     LIMIT_TOLERANCE, arm_failure_depends_on_pose, closed_chain_configuration,
-    collision_height_range_of, limit_excess, planar_base, shape_half_height,
+    collision_height_range_of, planar_base, shape_half_height,
 };
 use crate::kinematics::forward::{forward_kinematics_of, frame_placement};
 use nalgebra::IsometryMatrix3;
@@ -27,6 +27,9 @@ use rayon::prelude::*;
 use crate::model::{Shape, Workspace};
 use crate::units::{deg_to_rad, rad_to_deg};
 use crate::{Error, Result};
+
+mod diagnosis;
+use diagnosis::{Diagnosis, lowest_other_body};
 
 /// The theta3 step (deg). The scanned theta3 and theta4 ranges are the knee's and hip's planar
 /// ranges that their joint limits allow ([`scan_ranges_deg`]).
@@ -214,21 +217,31 @@ impl Evaluator<'_> {
 }
 
 /// The bodies rigid with the trunk in the crawl: the chest frame's body and every body joined to
-/// it only by joints the crawl does not move (the head, the pelvis and hip blocks of the Nao).
+/// it, up or down the tree, only by joints the crawl does not move (the head, the pelvis and hip
+/// blocks of the Nao; Romeo's pelvis, the root above its torso's fixed trunk yaw).
 pub(crate) fn trunk_bodies(model: &CrawlModel) -> Vec<usize> {
     let robot = &model.robot;
     let moving = model.moving_joints();
     let chest = robot.frame(model.frames.chest).body;
     let mut rigid = vec![false; robot.bodies().len()];
     rigid[chest] = true;
-    // Parents come before children: one pass down the tree from the chest's body (a body above
-    // it, joined by a fixed-valued joint, is not counted: the trunk's supports are below it).
+    let held = |j: usize| !moving.contains(&j);
+    // Parents come before children: one pass up the tree from the chest's body, then one down
+    // from every body reached.
+    for (b, body) in robot.bodies().iter().enumerate().rev() {
+        if let Some(j) = body.parent_joint
+            && rigid[b]
+            && held(j)
+        {
+            rigid[robot.joints()[j].parent_body] = true;
+        }
+    }
     for (b, body) in robot.bodies().iter().enumerate() {
-        if let Some(j) = body.parent_joint {
-            let joint = &robot.joints()[j];
-            if rigid[joint.parent_body] && !moving.contains(&j) {
-                rigid[b] = true;
-            }
+        if let Some(j) = body.parent_joint
+            && rigid[robot.joints()[j].parent_body]
+            && held(j)
+        {
+            rigid[b] = true;
         }
     }
     (0..rigid.len()).filter(|&b| rigid[b]).collect()
@@ -256,119 +269,6 @@ fn contact_bodies(model: &CrawlModel) -> Vec<usize> {
     bodies.sort_unstable();
     bodies.dedup();
     bodies
-}
-
-/// Why a scan found no resting pose: counted on the error path only ([`resting_pose`]).
-#[derive(Debug, Clone, Default)]
-struct Diagnosis {
-    /// Scan points whose pose solves.
-    solved: usize,
-    /// The lowest point of the trunk over them (m).
-    lowest_trunk_m: Option<f64>,
-    /// Crossings of the trunk's lowest point with the floor (candidate poses).
-    crossings: usize,
-    /// ... whose pose does not solve at the crossing.
-    unsolved: usize,
-    /// ... where no support set touches the floor (the trunk rests on another of its points).
-    no_support: usize,
-    /// ... beyond a joint limit, by the joint furthest beyond.
-    limit_joints: std::collections::BTreeMap<usize, usize>,
-    /// ... with another body in the floor, by the lowest such body.
-    floor_bodies: std::collections::BTreeMap<usize, usize>,
-    /// Candidates below [`MIN_SCORE`].
-    low_score: usize,
-    /// The best-scoring candidate's clearance (m) with the body that sets it, and its
-    /// joint-limit margin (rad) with the joint that sets it.
-    best: Option<(f64, usize, f64, usize)>,
-    /// Candidates on a support set not allowed here.
-    other_support: usize,
-}
-
-impl Diagnosis {
-    fn merge(mut self, other: Diagnosis) -> Diagnosis {
-        self.solved += other.solved;
-        self.lowest_trunk_m = match (self.lowest_trunk_m, other.lowest_trunk_m) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
-        self.crossings += other.crossings;
-        self.unsolved += other.unsolved;
-        self.no_support += other.no_support;
-        for (j, n) in other.limit_joints {
-            *self.limit_joints.entry(j).or_insert(0) += n;
-        }
-        for (b, n) in other.floor_bodies {
-            *self.floor_bodies.entry(b).or_insert(0) += n;
-        }
-        self.low_score += other.low_score;
-        self.other_support += other.other_support;
-        self
-    }
-
-    /// The reasons, for the error message.
-    fn text(&self, model: &CrawlModel) -> String {
-        let Some(lowest) = self.lowest_trunk_m else {
-            return "no scanned pose solves".into();
-        };
-        if self.crossings == 0 {
-            return format!(
-                "the trunk never reaches the floor: of the {} scanned poses that solve, its lowest \
-                 point comes down to {:.1} mm {} it",
-                self.solved,
-                1e3 * lowest.abs(),
-                if lowest > 0.0 { "above" } else { "below" }
-            );
-        }
-        let most = |counts: &std::collections::BTreeMap<usize, usize>,
-                    name: &dyn Fn(usize) -> String,
-                    label: &str| {
-            let mut v: Vec<(usize, usize)> = counts.iter().map(|(&i, &n)| (i, n)).collect();
-            v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-            let total: usize = v.iter().map(|(_, n)| n).sum();
-            let names: Vec<String> = v
-                .iter()
-                .take(3)
-                .map(|&(i, n)| format!("{} {n}", name(i)))
-                .collect();
-            if names.is_empty() {
-                (total, String::new())
-            } else {
-                (total, format!(" ({label}: {})", names.join(", ")))
-            }
-        };
-        let robot = &model.robot;
-        let (beyond, joints) = most(
-            &self.limit_joints,
-            &|j| robot.joints()[j].name.clone(),
-            "the furthest beyond",
-        );
-        let (in_floor, bodies) = most(
-            &self.floor_bodies,
-            &|b| robot.bodies()[b].name.clone(),
-            "the lowest",
-        );
-        let best = self
-            .best
-            .map_or(String::new(), |(clearance, body, margin, joint)| {
-                format!(
-                    " (the best clears the floor by {:.3} mm ({}) and its joints' limits by \
-                     {:.5} rad ({}); a resting pose needs {:.1} mm and {:.4} rad)",
-                    1e3 * clearance,
-                    robot.bodies()[body].name,
-                    margin,
-                    robot.joints()[joint].name,
-                    1e3 * MIN_SCORE * CLEARANCE_SCALE_M,
-                    MIN_SCORE * MARGIN_SCALE_RAD
-                )
-            });
-        format!(
-            "of {} poses with the trunk's lowest point on the floor, {beyond} put a joint beyond \
-             its limits{joints}, {in_floor} put another body in the floor{bodies}, {} rest on no \
-             support set, {} do not solve; of the rest, {} clear the floor or the limits by too \
-             little{best} and {} rest on a support not allowed here",
-            self.crossings, self.no_support, self.unsolved, self.low_score, self.other_support
-        )
-    }
 }
 
 /// The theta3 and theta4 ranges (deg) of the scan: the planar ranges the knee's and the hip's
@@ -420,22 +320,7 @@ fn resting_poses_diagnosed(
                         Ok(pose) => out.push(pose),
                         Err(why) => {
                             if let Some(d) = diagnosis.as_deref_mut() {
-                                match why {
-                                    Rejection::Unsolved => d.unsolved += 1,
-                                    Rejection::NoSupport => d.no_support += 1,
-                                    Rejection::OthersInFloor => {
-                                        let body = lowest_other_body(eval);
-                                        *d.floor_bodies.entry(body).or_insert(0) += 1;
-                                    }
-                                    Rejection::Limits => {
-                                        let q = &eval.q;
-                                        let worst = (0..q.len())
-                                            .map(|j| (limit_excess(&eval.model.robot, j, q[j]), j))
-                                            .max_by(|a, b| a.0.total_cmp(&b.0))
-                                            .map_or(0, |(_, j)| j);
-                                        *d.limit_joints.entry(worst).or_insert(0) += 1;
-                                    }
-                                }
+                                d.count(why, eval);
                             }
                         }
                     }
@@ -447,25 +332,6 @@ fn resting_poses_diagnosed(
             previous = Some((theta3, trunk));
         }
     }
-}
-
-/// The body, neither the trunk's nor a contact's, whose shape is lowest in the evaluator's last
-/// configuration.
-fn lowest_other_body(eval: &Evaluator<'_>) -> usize {
-    let robot = &eval.model.robot;
-    let mut low = (f64::INFINITY, 0);
-    for c in robot.collisions() {
-        if eval.trunk_bodies.contains(&c.body) || eval.contact_bodies.contains(&c.body) {
-            continue;
-        }
-        let placement = eval.ws.body_placements[c.body] * c.placement;
-        let z = placement.translation.vector.z
-            - shape_half_height(c.shape, placement.rotation.matrix());
-        if z < low.0 {
-            low = (z, c.body);
-        }
-    }
-    low.1
 }
 
 /// Why a crossing is no resting pose.
@@ -686,230 +552,4 @@ pub(crate) fn resting_pose(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::kinematics::crawl_pose::{collision_height_range, limit_excess};
-
-    fn edge_and_hip_supports(model: &CrawlModel) -> Vec<Vec<(usize, f64)>> {
-        let robot = &model.robot;
-        let edge = ["chest_bottom_left", "chest_bottom_right"]
-            .iter()
-            .map(|n| (robot.frame_id(n).unwrap(), 0.0))
-            .collect();
-        let hips = ["l_hip_contact", "r_hip_contact"]
-            .iter()
-            .map(|n| (robot.frame_id(n).unwrap(), 0.04))
-            .collect();
-        vec![edge, hips]
-    }
-
-    /// The trunk's height from the planar pose and the trunk's shapes is the one the whole
-    /// configuration gives, to rounding, where the pose solves and where it does not.
-    #[test]
-    fn the_trunk_height_from_the_trunk_alone_is_the_whole_configurations() {
-        let (model, _) = CrawlModel::nao().unwrap();
-        let trunk_bodies = trunk_bodies(&model);
-        let shapes = trunk_shapes(&model, &trunk_bodies);
-        assert!(
-            shapes.as_ref().is_some_and(|s| s.len() >= 3),
-            "the Nao's trunk is rigid with its root and has shapes"
-        );
-        let make = |trunk_shapes| Evaluator {
-            model: &model,
-            ws: model.workspace(),
-            q: vec![0.0; model.robot.nq()],
-            trunk_bodies: trunk_bodies.clone(),
-            contact_bodies: contact_bodies(&model),
-            supports: edge_and_hip_supports(&model),
-            moving: model.moving_joints(),
-            ranges_deg: scan_ranges_deg(&model),
-            trunk_shapes,
-        };
-        let (mut fast, mut whole) = (make(shapes), make(None));
-        let (mut solved, mut unsolved) = (0, 0);
-        for t3 in (-30..=90).step_by(7) {
-            for t4 in (-45..=40).step_by(6) {
-                for a in (-88..=-40).step_by(8) {
-                    let p = [t3, t4, a].map(|v| deg_to_rad(f64::from(v)));
-                    let (f, w) = (fast.trunk_height(p), whole.trunk_height(p));
-                    assert_eq!(f.is_some(), w.is_some(), "{p:?}");
-                    if let (Some(f), Some(w)) = (f, w) {
-                        assert!((f - w).abs() <= 1e-12, "{p:?}: {f} against {w}");
-                        solved += 1;
-                    } else {
-                        unsolved += 1;
-                    }
-                }
-            }
-        }
-        assert!(
-            solved > 100 && unsolved > 10,
-            "{solved} solved, {unsolved} not"
-        );
-    }
-
-    /// The root finder of [`refine`] lands where a bisection of the same bracket to 1e-13 rad
-    /// does, on every crossing of a scan over theta4 at two alphas, with the trunk on the floor
-    /// or a picometre above it.
-    #[test]
-    fn refine_finds_the_bisections_crossing() {
-        let (model, _) = CrawlModel::nao().unwrap();
-        let trunk_bodies = trunk_bodies(&model);
-        let mut eval = Evaluator {
-            model: &model,
-            ws: model.workspace(),
-            q: vec![0.0; model.robot.nq()],
-            trunk_shapes: trunk_shapes(&model, &trunk_bodies),
-            trunk_bodies,
-            contact_bodies: contact_bodies(&model),
-            supports: edge_and_hip_supports(&model),
-            moving: model.moving_joints(),
-            ranges_deg: scan_ranges_deg(&model),
-        };
-        let mut crossings = 0;
-        for alpha_deg in [-50.0, -80.0] {
-            let alpha = deg_to_rad(alpha_deg);
-            for i4 in 0..=34 {
-                let theta4 = deg_to_rad(-45.0 + 2.5 * f64::from(i4));
-                let mut previous: Option<(f64, f64)> = None;
-                for i3 in 0..=48 {
-                    let theta3 = deg_to_rad(-30.0 + 2.5 * f64::from(i3));
-                    let Some(z) = eval.trunk_height([theta3, theta4, alpha]) else {
-                        previous = None;
-                        continue;
-                    };
-                    if let Some((t, z_t)) = previous.filter(|&(_, z_t)| (z_t > 0.0) != (z > 0.0)) {
-                        let (mut a, mut b) = (t, theta3);
-                        let positive_a = z_t > 0.0;
-                        while (b - a).abs() >= 1e-13 {
-                            let m = 0.5 * (a + b);
-                            if (eval.trunk_height([m, theta4, alpha]).unwrap() > 0.0) == positive_a
-                            {
-                                a = m;
-                            } else {
-                                b = m;
-                            }
-                        }
-                        let bisected = if positive_a { a } else { b };
-                        // The root only; whether the pose is admissible is another matter.
-                        let found = refine_root(&mut eval, theta4, alpha, (t, z_t), (theta3, z));
-                        let found = found.expect("the bracket holds a crossing");
-                        let z_found = eval.trunk_height([found, theta4, alpha]).unwrap();
-                        assert!((found - bisected).abs() < 1e-9, "{found} vs {bisected}");
-                        assert!(
-                            (0.0..1e-9).contains(&z_found) || (found - bisected).abs() < 1e-12,
-                            "{z_found}"
-                        );
-                        crossings += 1;
-                    }
-                    previous = Some((theta3, z));
-                }
-            }
-        }
-        assert!(crossings > 20, "{crossings} crossings");
-    }
-
-    /// A resting pose found on the embedded Nao: the trunk's lowest point and its support on the
-    /// floor, every joint within its limits, nothing else in the floor, the toes and forearms on
-    /// the floor (the closed chain).
-    #[test]
-    fn nao_resting_poses_rest_on_the_floor_within_the_limits() {
-        let (model, _) = CrawlModel::nao().unwrap();
-        let mut ws = model.workspace();
-        let supports = edge_and_hip_supports(&model);
-        for (alpha_deg, span_deg, choice) in [
-            (-45.0, -10.0, RestingChoice::Rearmost),
-            (-88.0, 30.0, RestingChoice::Foremost),
-        ] {
-            let pose = resting_pose(
-                &model,
-                &supports,
-                &[0, 1],
-                deg_to_rad(alpha_deg),
-                deg_to_rad(span_deg),
-                choice,
-                f64::INFINITY,
-            )
-            .unwrap();
-            let mut q = vec![0.0; model.robot.nq()];
-            closed_chain_configuration(&model, &mut ws, pose.parameters, 0.0, &mut q).unwrap();
-            let (low, _) = collision_height_range(&model.robot, &ws);
-            assert!(low.abs() < 1e-9, "lowest point {low} m");
-            for &(frame, radius) in &supports[pose.support] {
-                let z = frame_placement(&model.robot, &ws, frame)
-                    .translation
-                    .vector
-                    .z
-                    - radius;
-                assert!(z.abs() < EDGE_CONTACT_TOLERANCE_M, "support point at {z} m");
-            }
-            for (j, &value) in q.iter().enumerate() {
-                assert!(limit_excess(&model.robot, j, value) <= LIMIT_TOLERANCE);
-            }
-            assert!(pose.clearance_m > 0.0 && pose.score >= MIN_SCORE);
-            println!(
-                "{choice:?}: alpha {:.1} deg, support {}, trunk contact x {:.4} m",
-                rad_to_deg(pose.parameters[2]),
-                pose.support,
-                pose.contact_x_m
-            );
-        }
-    }
-
-    /// With no support set allowed that touches, there is no resting pose: a typed error.
-    #[test]
-    fn no_resting_pose_is_an_error() {
-        let (model, _) = CrawlModel::nao().unwrap();
-        let supports = edge_and_hip_supports(&model);
-        let result = resting_pose(
-            &model,
-            &supports,
-            &[],
-            deg_to_rad(-60.0),
-            deg_to_rad(2.0),
-            RestingChoice::Foremost,
-            f64::INFINITY,
-        );
-        let Err(Error::Solver { message, .. }) = result else {
-            panic!("{result:?}");
-        };
-        // The message says why: here every candidate rests on a support not allowed (none is).
-        let tail = message
-            .split(" and ")
-            .last()
-            .unwrap_or_default()
-            .to_string();
-        let count: usize = tail
-            .split_whitespace()
-            .next()
-            .and_then(|n| n.parse().ok())
-            .unwrap_or(0);
-        assert!(
-            message.contains("poses with the trunk's lowest point on the floor")
-                && tail.ends_with("rest on a support not allowed here")
-                && count > 0,
-            "{message}"
-        );
-    }
-
-    /// The scan covers the knee's and hip's planar ranges from their limits, widened to the
-    /// scan's steps.
-    #[test]
-    fn the_scan_covers_the_knee_and_hip_ranges_of_the_limits() {
-        let (model, _) = CrawlModel::nao().unwrap();
-        let [(lo3, hi3), (lo4, hi4)] = scan_ranges_deg(&model);
-        for (i, (lo, hi), step) in [
-            (1, (lo3, hi3), SCAN_STEP_DEG),
-            (2, (lo4, hi4), THETA4_STEP_DEG),
-        ] {
-            let (a, b) = crate::kinematics::feasibility::planar_range(&model, i);
-            let (a, b) = (rad_to_deg(a), rad_to_deg(b));
-            assert!(
-                lo <= a && a < lo + step && hi >= b && b > hi - step,
-                "{lo} {a} {hi} {b}"
-            );
-            assert!((lo / step).fract().abs() < 1e-12);
-            assert!((hi / step).fract().abs() < 1e-12);
-        }
-    }
-}
+mod tests;

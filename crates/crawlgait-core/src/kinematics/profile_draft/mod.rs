@@ -38,8 +38,8 @@ use nalgebra::{IsometryMatrix3, Point3, Vector3};
 use super::crawl_model::{MAX_SHOULDER_TILT_RAD, closed_form_arm_problem};
 use super::forward::zero_pose;
 use super::profile::{
-    ArmJoints, ArmMethod, ArmProfile, ContactProfile, PlanarJoint, PlanarJoints, ProfileFrame,
-    RobotProfile, Sides,
+    ArmJoints, ArmMethod, ArmProfile, ContactProfile, Palm, PlanarJoint, PlanarJoints,
+    ProfileFrame, RobotProfile, Sides,
 };
 use crate::model::{JointKind, RobotModel, Shape, Workspace};
 use crate::{Error, Result};
@@ -529,6 +529,7 @@ impl<'a> Drafter<'a> {
         };
         let arm = ArmProfile {
             method,
+            palm: Palm::Down,
             forearm_spacing_m: spacing,
             left: arm_joints(&arms[0]),
             right: arm_joints(&arms[1]),
