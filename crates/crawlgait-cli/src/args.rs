@@ -478,11 +478,12 @@ pub struct CrawlModelChoice {
     #[arg(long, value_name = "nao|PATH.toml")]
     pub profile: Option<String>,
     /// Horizontal toe-to-elbow distance d_e in metres. Default: the middle of the interval over
-    /// which every pose of the Table 1 grid (theta3 -5..45, theta4 -30..15, alpha -90..-30 deg,
-    /// step 2.5) closes with its joints above the floor (no d_e keeps every collision shape out
-    /// of the floor: `crawlgait pose` says how deep); `middle` says so explicitly. `optimize`
-    /// also takes `auto`: the distance searched with the gait, each candidate with its own table
-    /// (the default of `crawlgait run`).
+    /// which every pose of the profile's `[grid]` (the Nao's: the seed's Table 1, theta3
+    /// -5..45, theta4 -30..15, alpha -90..-30 deg, step 2.5) closes with its joints above the
+    /// floor (on the Nao no d_e keeps every collision shape out of the floor: `crawlgait pose`
+    /// says how deep), or, for a profile without a grid, the d_e its feasibility map suggests;
+    /// `middle` says so explicitly. `optimize` also takes `auto`: the distance searched with the
+    /// gait, each candidate with its own table (the default of `crawlgait run`).
     #[arg(long, value_name = "M|middle", allow_negative_numbers = true)]
     pub elbow_distance: Option<ElbowDistanceSetting>,
 }

@@ -58,7 +58,7 @@ pub struct RobotSection {
     pub profile: Option<String>,
     /// Horizontal toe-to-elbow distance d_e (m); `"auto"` (the default of `run`): searched with
     /// the gait, each candidate with its own table (see `commands::elbow_search`); `"middle"`:
-    /// the middle of the interval over which the whole Table 1 grid is reachable (the default of
+    /// the middle of the interval over which the profile's whole grid is reachable (the default of
     /// the other commands). Unset: `auto`.
     pub elbow_distance_m: Option<ElbowDistanceSetting>,
 }
