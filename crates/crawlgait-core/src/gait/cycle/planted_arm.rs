@@ -205,13 +205,19 @@ impl PlantedArm {
             for (&j, &v) in self.joints.iter().zip(warm) {
                 q[j] = v;
             }
-            if self
-                .solve_heading_relaxed(model, ws, base, q)
-                .is_some_and(|heading| heading <= MAX_HEADING_RAD)
-            {
+            let relaxed = self.solve_heading_relaxed(model, ws, base, q);
+            if relaxed.is_some_and(|heading| heading <= MAX_HEADING_RAD) {
                 forward_kinematics(&model.robot, ws, base, q);
                 return Ok(());
             }
+            let relaxed = match relaxed {
+                Some(heading) => format!(
+                    "with the tip and level held, the heading stays {:.1} deg off (at most {:.1})",
+                    heading.to_degrees(),
+                    MAX_HEADING_RAD.to_degrees()
+                ),
+                None => "nor can the tip and level be held with the heading let go".into(),
+            };
             for (&j, &v) in self.joints.iter().zip(&strict) {
                 q[j] = v;
             }
@@ -223,15 +229,13 @@ impl PlantedArm {
                      it while the trunk turns (residual {miss:.3e}: the tip {:.1} mm from its \
                      point, the forearm's heading {:.2} deg off the direction of travel, the \
                      hand {:.2} deg off level; the shoulder pitch axis {:.1} mm from the tip, \
-                     {:.1} mm in the raise pose; with the tip and level held, the heading cannot \
-                     come within {:.1} deg){}",
+                     {:.1} mm in the raise pose; {relaxed}){}",
                     ["left", "right"][self.side],
                     1e3 * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt(),
                     r[3].clamp(-1.0, 1.0).asin().to_degrees().abs(),
                     r[4].clamp(-1.0, 1.0).asin().to_degrees().abs(),
                     1e3 * (ws.joint_origins[self.joints[0]].coords - self.target).norm(),
                     1e3 * self.reach_m,
-                    MAX_HEADING_RAD.to_degrees(),
                     limits_note(model, &self.joints, q),
                 ),
             });
@@ -300,5 +304,70 @@ impl PlantedArm {
             }
         }
         (held_norm(&r) <= 1e-9).then(|| r[3].clamp(-1.0, 1.0).asin().abs())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::crawl_pose::closed_chain_configuration;
+    use nalgebra::{Rotation3, Translation3};
+
+    /// The Nao's right arm standing as in a stroke pose, the trunk then moved (below): the strict solve holds all five constraints; the relaxed one, from
+    /// the same start, holds the tip and the level to 1e-9 and finds the same heading (error
+    /// below 1e-6 rad), so it only ever matters where the strict one fails.
+    #[test]
+    fn the_relaxed_solve_agrees_with_the_strict_one_where_both_hold() {
+        let (model, _) = CrawlModel::nao().unwrap();
+        let model = model.with_elbow_distance(0.41).unwrap();
+        let mut ws = model.workspace();
+        let mut q = vec![0.0; model.robot.nq()];
+        let (_, base) = closed_chain_configuration(
+            &model,
+            &mut ws,
+            [
+                20f64.to_radians(),
+                (-7.5f64).to_radians(),
+                (-60f64).to_radians(),
+            ],
+            0.0,
+            &mut q,
+        )
+        .unwrap();
+        let arm = PlantedArm::new(&model, &mut ws, 1, &base, &q);
+        // The trunk turned by 2 deg about the tip and moved 1 cm forward and down (a turn alone
+        // about the tip keeps every constraint: the forearm pivots about the tip).
+        let tip = arm.target;
+        let turn = Translation3::new(0.01, 0.0, -0.01)
+            * Translation3::from(tip)
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), 2f64.to_radians())
+            * Translation3::from(-tip);
+        let turned = IsometryMatrix3::from_parts(
+            Translation3::from((turn * base).translation.vector),
+            (turn * base).rotation,
+        );
+        let (_, start) = arm.joints();
+        let start = start.to_vec();
+        let mut strict = q.clone();
+        arm.solve(&model, &mut ws, &turned, &start, &mut strict)
+            .unwrap();
+        let mut relaxed = q.clone();
+        let heading = arm
+            .solve_heading_relaxed(&model, &mut ws, &turned, &mut relaxed)
+            .expect("the held constraints are met");
+        assert!(heading < 1e-6, "{heading}");
+        let r = arm.residual(&model, &mut ws, &turned, &relaxed);
+        for k in [0, 1, 2, 4] {
+            assert!(r[k].abs() < 1e-9, "{r:?}");
+        }
+        for &j in &arm.joints {
+            assert!(
+                (strict[j] - relaxed[j]).abs() < 1e-5,
+                "{}",
+                model.robot.joints()[j].name
+            );
+        }
+        // The turn moved the arm: the solve is not the start.
+        assert!(arm.joints.iter().any(|&j| (strict[j] - q[j]).abs() > 1e-3));
     }
 }
