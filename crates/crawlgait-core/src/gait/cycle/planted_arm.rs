@@ -313,9 +313,10 @@ mod tests {
     use crate::kinematics::crawl_pose::closed_chain_configuration;
     use nalgebra::{Rotation3, Translation3};
 
-    /// The Nao's right arm standing as in a stroke pose, the trunk then moved (below): the strict solve holds all five constraints; the relaxed one, from
-    /// the same start, holds the tip and the level to 1e-9 and finds the same heading (error
-    /// below 1e-6 rad), so it only ever matters where the strict one fails.
+    /// The Nao's right arm standing as in a stroke pose, the trunk then moved (below): the
+    /// strict solve holds all five constraints; the relaxed one, from the same start, holds the
+    /// tip and the level to 1e-9 and finds the same heading (error below 1e-6 rad), so it only
+    /// ever matters where the strict one fails.
     #[test]
     fn the_relaxed_solve_agrees_with_the_strict_one_where_both_hold() {
         let (model, _) = CrawlModel::nao().unwrap();
