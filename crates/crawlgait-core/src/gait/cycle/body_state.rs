@@ -21,6 +21,7 @@ use crate::kinematics::closed_chain::ClosedChainPose;
 use crate::kinematics::crawl_model::CrawlModel;
 use crate::kinematics::forward::forward_kinematics;
 use crate::kinematics::open_chain::{OpenChain, OpenChainBranch};
+use crate::kinematics::profile::ArmMethod;
 use crate::model::Workspace;
 
 /// The planar state of the whole body (see the module documentation). World x-z, metres, rad.
@@ -38,6 +39,10 @@ pub(crate) struct BodyState {
     pub alpha: f64,
     /// Per side: shoulder roll, elbow yaw, elbow roll, wrist yaw (0 when there is no wrist).
     pub arm: [[f64; 4]; 2],
+    /// Per side: the shoulder pitch joint's value beyond the one `alpha` gives (rad): what the
+    /// numerical arm's 3-D solve adds to it (Romeo's shoulder pitch axis is tilted 26.5 deg, so
+    /// its pitch is not the planar humerus angle's); exactly 0 for the closed-form arm.
+    pub pitch_offset: [f64; 2],
     /// Planar leg angles `[theta2, theta3, theta4]` (ankle, knee, hip) that replace the leg
     /// the thigh angle and toe point give, when set.
     pub legs: Option<[f64; 3]>,
@@ -63,9 +68,13 @@ impl BodyState {
     ) -> Self {
         let lerp = |a: f64, b: f64, w: f64| a + (b - a) * w;
         let mut arm = self.arm;
+        let mut pitch_offset = self.pitch_offset;
         for (side, joints) in arm.iter_mut().enumerate() {
             for (k, value) in joints.iter_mut().enumerate() {
                 *value = lerp(self.arm[side][k], other.arm[side][k], w_arm);
+            }
+            if self.pitch_offset[side] != 0.0 || other.pitch_offset[side] != 0.0 {
+                pitch_offset[side] = lerp(self.pitch_offset[side], other.pitch_offset[side], w_arm);
             }
         }
         Self {
@@ -78,6 +87,7 @@ impl BodyState {
             toe,
             alpha: lerp(self.alpha, other.alpha, w_alpha),
             arm,
+            pitch_offset,
             legs: None,
         }
     }
@@ -111,6 +121,14 @@ impl BodyState {
     ) -> Self {
         let t = planar.theta;
         let hip = planar.points[3];
+        let trunk = t[0] + t[1] + t[2] + t[3];
+        let mut pitch_offset = [0.0; 2];
+        if model.profile.arm.method == ArmMethod::Numerical {
+            let planar_pitch = model.planar_to_joint(3, alpha - trunk);
+            for (side, offset) in pitch_offset.iter_mut().enumerate() {
+                *offset = q[model.joints.planar[3][side]] - planar_pitch;
+            }
+        }
         let mut arm = [[0.0; 4]; 2];
         for (side, joints) in arm.iter_mut().enumerate() {
             let [roll, yaw, elbow_roll] = model.joints.arm[side];
@@ -122,12 +140,13 @@ impl BodyState {
             }
         }
         Self {
-            trunk: t[0] + t[1] + t[2] + t[3],
+            trunk,
             hip: [hip[0] + toe_x, hip[1]],
             thigh: t[0] + t[1] + t[2],
             toe: [toe_x, 0.0],
             alpha,
             arm,
+            pitch_offset,
             legs: None,
         }
     }
@@ -194,6 +213,9 @@ impl BodyState {
             q[model.joints.planar[i][1]] = joint_value;
         }
         for side in 0..2 {
+            if self.pitch_offset[side] != 0.0 {
+                q[model.joints.planar[3][side]] += self.pitch_offset[side];
+            }
             let [roll, yaw, elbow_roll] = model.joints.arm[side];
             q[roll] = self.arm[side][0];
             q[yaw] = self.arm[side][1];
@@ -209,5 +231,82 @@ impl BodyState {
         }
         forward_kinematics(&model.robot, ws, &base, q);
         Ok(base)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::crawl_model::ElbowDistance;
+    use crate::kinematics::crawl_pose::closed_chain_configuration;
+    use crate::kinematics::profile::RobotProfile;
+
+    /// The test humanoid (numerical arm) with its shoulder pitch axes tilted 20 deg out of the
+    /// sagittal plane's normal, as Romeo's are by 26.5 deg.
+    fn tilted_humanoid() -> CrawlModel {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/");
+        let text = std::fs::read_to_string(format!("{dir}test_humanoid.urdf")).unwrap();
+        let (s, c) = 20f64.to_radians().sin_cos();
+        let mut tilted = text;
+        let level = "<axis xyz=\"0 1 0\"/>";
+        // The left tilted (sin, cos, 0), the right mirrored.
+        for (joint, x) in [("left_shoulder_pitch", s), ("right_shoulder_pitch", -s)] {
+            let start = tilted.find(&format!("name=\"{joint}\"")).unwrap();
+            let at = start + tilted[start..].find(level).unwrap();
+            tilted.replace_range(at..at + level.len(), &format!("<axis xyz=\"{x} {c} 0\"/>"));
+        }
+        let robot = crate::model::urdf::from_urdf_str(&tilted, "tilted.urdf").unwrap();
+        let profile_text = std::fs::read_to_string(format!("{dir}test_humanoid.toml")).unwrap();
+        let profile = RobotProfile::from_toml_str(&profile_text, "test_humanoid.toml").unwrap();
+        let d = |(a, b, c): (f64, f64, f64)| (a.to_radians(), b.to_radians(), c.to_radians());
+        let grid = ElbowDistance::MiddleOfCommonInterval {
+            theta3: d((-5.0, 45.0, 5.0)),
+            theta4: d((-30.0, 15.0, 5.0)),
+            alpha: d((-90.0, -30.0, 5.0)),
+        };
+        let (model, _) = CrawlModel::new(std::sync::Arc::new(robot), profile, grid).unwrap();
+        model
+    }
+
+    /// A closed-chain pose's body state gives back the pose's own configuration, the shoulder
+    /// pitch included: with a tilted shoulder pitch the numerical arm's pitch is not the planar
+    /// humerus angle's, and the state carries the difference (before, the cycle's open-chain
+    /// segments posed the arms from the planar angle and put Romeo's forearms 8.7 mm into the
+    /// floor).
+    #[test]
+    fn a_body_state_poses_the_closed_chain_pose_it_was_made_from() {
+        let model = tilted_humanoid();
+        let mut ws = model.workspace();
+        let mut q = vec![0.0; model.robot.nq()];
+        let (mut offsets, mut solved) = (0, 0);
+        for parameters in [
+            [20.0, -10.0, -60.0],
+            [10.0, 0.0, -75.0],
+            [30.0, -20.0, -45.0],
+        ] {
+            let parameters = parameters.map(f64::to_radians);
+            let Ok((planar, _)) =
+                closed_chain_configuration(&model, &mut ws, parameters, 0.0, &mut q)
+            else {
+                continue;
+            };
+            solved += 1;
+            let state = BodyState::from_closed_chain(&model, &planar, parameters[2], 0.0, &q);
+            offsets += state.pitch_offset.iter().filter(|o| o.abs() > 1e-3).count();
+            let branch = state.leg_branch(&model, &planar).unwrap();
+            let mut again = vec![0.0; q.len()];
+            state
+                .configuration(&model, &mut ws, branch, &mut again)
+                .unwrap();
+            for (j, (a, b)) in q.iter().zip(&again).enumerate() {
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "{}: {a} vs {b}",
+                    model.robot.joints()[j].name
+                );
+            }
+        }
+        assert_eq!(solved, 3);
+        assert!(offsets >= 2, "the tilt shows in the pitch: {offsets}");
     }
 }
