@@ -236,6 +236,10 @@ fn a_bad_motion_file_is_refused_naming_file_field_and_value() {
         &["--engine-servo-gain", "position_gain_per_effort", "-5"],
     );
     fails_naming(
+        &["simulate", "--motion", &s(&good), "--armature=-0.1"],
+        &["--armature", "servo.armature_kg_m2", "-0.1"],
+    );
+    fails_naming(
         &["simulate", "--motion", &s(&dir.join("none.json"))],
         &["none.json"],
     );

@@ -550,7 +550,8 @@ fn check_masses(model: &RobotModel, settings: &SimSettings) -> Result<()> {
                 robot: model.name().to_string(),
                 what: format!(
                     "joint '{}' moves no mass (its links have no <inertial>): give its links \
-                     their inertia or set servo.armature_kg_m2",
+                     their inertia or set servo.armature_kg_m2 (`--armature` on the command \
+                     line)",
                     joint.name
                 ),
             });

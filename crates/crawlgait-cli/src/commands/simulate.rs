@@ -30,6 +30,9 @@ pub fn physics_settings(
     if let Some(g) = args.engine_servo_gain {
         base.servo.position_gain_per_effort = g;
     }
+    if let Some(a) = args.armature {
+        base.servo.armature_kg_m2 = a;
+    }
     let frictions = match frictions {
         None => DEFAULT_FRICTIONS.to_vec(),
         Some(text) => text
@@ -54,7 +57,7 @@ pub fn physics_settings(
             let mut s = base.clone();
             s.friction = mu;
             s.validate().with_context(|| {
-                format!("--friction {mu} / --effort-scale / --time-step / --engine-servo-gain")
+                format!("--friction {mu} / --effort-scale / --time-step / --engine-servo-gain / --armature")
             })?;
             Ok(s)
         })
