@@ -368,6 +368,7 @@ fn physics(
         &args.physics,
         args.sim_friction.as_deref(),
         args.sim_cycles,
+        None,
     )?;
     let motion = crawlgait_sim::Motion::from_trajectory(trajectory, &model.robot, "cycle.json")
         .context("making the cycle playable in the engine")?;

@@ -19,6 +19,7 @@ pub fn physics_settings(
     args: &PhysicsArgs,
     frictions: Option<&str>,
     cycles: Option<usize>,
+    armature: Option<f64>,
 ) -> Result<(Vec<SimSettings>, usize)> {
     let mut base = SimSettings::default();
     if let Some(s) = args.effort_scale {
@@ -30,7 +31,7 @@ pub fn physics_settings(
     if let Some(g) = args.engine_servo_gain {
         base.servo.position_gain_per_effort = g;
     }
-    if let Some(a) = args.armature {
+    if let Some(a) = armature {
         base.servo.armature_kg_m2 = a;
     }
     let frictions = match frictions {
@@ -139,7 +140,12 @@ pub fn summary_lines(r: &SimReport) -> Vec<String> {
 
 /// Runs `crawlgait simulate`.
 pub fn run(args: &SimulateCommand) -> Result<()> {
-    let (runs, cycles) = physics_settings(&args.physics, args.friction.as_deref(), args.cycles)?;
+    let (runs, cycles) = physics_settings(
+        &args.physics,
+        args.friction.as_deref(),
+        args.cycles,
+        args.armature,
+    )?;
     let mut robot = load_robot(&args.robot)?;
     if let Some(spec) = &args.profile {
         let profile = crawlgait_core::kinematics::profile::RobotProfile::load(spec)
