@@ -269,9 +269,9 @@ fn pose_text(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> String {
             rad_to_deg(w.held_rad),
             rad_to_deg(w.limits_rad[0]),
             rad_to_deg(w.limits_rad[1]),
-            w.palm,
+            w.palm(),
             rad_to_deg(w.level_rad),
-            w.other_palm,
+            w.other_palm(),
             rad_to_deg(w.other_level_rad),
             if w.other_within_limits {
                 format!(
@@ -291,13 +291,31 @@ struct UnlevelWrist {
     joint: String,
     held_rad: f64,
     limits_rad: [f64; 2],
-    /// `palm down` or `palm up`: the profile's way.
-    palm: &'static str,
-    level_rad: f64,
-    other_palm: &'static str,
+    /// The other way up than the profile's (`"up"` or `"down"`, the profile's `palm` value).
     other_palm_value: &'static str,
+    level_rad: f64,
     other_level_rad: f64,
     other_within_limits: bool,
+}
+
+impl UnlevelWrist {
+    /// The profile's way up, in words.
+    fn palm(&self) -> &'static str {
+        if self.other_palm_value == "up" {
+            "palm down"
+        } else {
+            "palm up"
+        }
+    }
+
+    /// The other way up, in words.
+    fn other_palm(&self) -> &'static str {
+        if self.other_palm_value == "up" {
+            "palm up"
+        } else {
+            "palm down"
+        }
+    }
 }
 
 fn unlevel_wrists(model: &CrawlModel, pose: &CrawlPose) -> Vec<UnlevelWrist> {
@@ -311,10 +329,8 @@ fn unlevel_wrists(model: &CrawlModel, pose: &CrawlPose) -> Vec<UnlevelWrist> {
                 joint: model.robot.joints()[j].name.clone(),
                 held_rad: pose.q[j],
                 limits_rad: [l.lower, l.upper],
-                palm: if up { "palm up" } else { "palm down" },
-                level_rad: level,
-                other_palm: if up { "palm down" } else { "palm up" },
                 other_palm_value: if up { "down" } else { "up" },
+                level_rad: level,
                 other_level_rad: other,
                 other_within_limits: l.lower <= other && other <= l.upper,
             }

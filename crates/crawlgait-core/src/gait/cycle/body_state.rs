@@ -73,9 +73,7 @@ impl BodyState {
             for (k, value) in joints.iter_mut().enumerate() {
                 *value = lerp(self.arm[side][k], other.arm[side][k], w_arm);
             }
-            if self.pitch_offset[side] != 0.0 || other.pitch_offset[side] != 0.0 {
-                pitch_offset[side] = lerp(self.pitch_offset[side], other.pitch_offset[side], w_arm);
-            }
+            pitch_offset[side] = lerp(self.pitch_offset[side], other.pitch_offset[side], w_arm);
         }
         Self {
             trunk: lerp(self.trunk, other.trunk, w_body),
