@@ -91,16 +91,21 @@ pub struct PhysicsArgs {
     /// on servos stiffer or softer than its targets were made for (`--servo-gain`).
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub engine_servo_gain: Option<f64>,
-}
-
-/// `crawlgait simulate`.
-#[derive(Debug, Args)]
-pub struct SimulateCommand {
+    /// The engine's solver iterations per step (1 to 100, default 4: rapier's substeps, each of
+    /// which rebuilds the robot's mass matrix). Fewer run faster and less accurately (README,
+    /// "Speed of the engine").
+    #[arg(long, value_name = "N")]
+    pub solver_iterations: Option<usize>,
     /// Rotor inertia added to every joint (kg m^2, default 0, at most 1): a geared motor's
     /// reflected inertia, which URDFs leave out. The engine needs it for a URDF whose joint moves
     /// no mass (Romeo's hand joints drive finger links without `<inertial>`).
     #[arg(long, value_name = "KG_M2", allow_negative_numbers = true)]
     pub armature: Option<f64>,
+}
+
+/// `crawlgait simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateCommand {
     /// The robot.
     #[command(flatten)]
     pub robot: RobotChoice,

@@ -245,6 +245,42 @@ fn a_bad_motion_file_is_refused_naming_file_field_and_value() {
     );
 }
 
+/// `run` refuses a bad physics flag before designing anything (it makes no output folder, which
+/// comes before the design), with the check skipped too; `--armature`, which the engine needs
+/// for robots like Romeo, is one of them.
+#[test]
+fn run_refuses_a_bad_physics_flag_before_the_design() {
+    let dir = temp_dir("run-bad-physics");
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    for (flags, needles) in [
+        (
+            &["--armature=-0.1"][..],
+            &["servo.armature_kg_m2", "-0.1"][..],
+        ),
+        (
+            &["--armature=2", "--no-simulate"][..],
+            &["servo.armature_kg_m2", "2"][..],
+        ),
+        (&["--effort-scale=0"][..], &["effort_scale", "0"][..]),
+        (&["--time-step=1"][..], &["time_step_s", "1"][..]),
+        (
+            &["--solver-iterations=0"][..],
+            &["solver_iterations", "0"][..],
+        ),
+        (&["--sim-friction=x"][..], &["--sim-friction", "\"x\""][..]),
+        (&["--sim-cycles=0"][..], &["--sim-cycles 0"][..]),
+    ] {
+        let mut args = vec!["run", "--out", out];
+        args.extend_from_slice(flags);
+        fails_naming(&args, needles);
+        assert!(
+            !std::path::Path::new(out).exists(),
+            "{flags:?}: an output folder was made"
+        );
+    }
+}
+
 #[test]
 fn run_plays_its_cycle_in_the_engine_and_writes_sim_json() {
     let dir = temp_dir("run");

@@ -98,6 +98,14 @@ fn profile_defaults(
 pub fn run(args: &RunCommand) -> Result<()> {
     let started = Instant::now();
     let mut resolved: Resolved = resolve(args)?;
+    // The physics check's flags are checked now, not after seconds of design (with the check
+    // skipped too: a bad value is a mistake either way).
+    super::simulate::physics_settings(
+        &args.physics,
+        args.sim_friction.as_deref(),
+        args.sim_cycles,
+        "sim-",
+    )?;
     let dir = match &args.out {
         Some(d) => d.clone(),
         None => new_output_folder()?,
@@ -368,7 +376,7 @@ fn physics(
         &args.physics,
         args.sim_friction.as_deref(),
         args.sim_cycles,
-        None,
+        "sim-",
     )?;
     let motion = crawlgait_sim::Motion::from_trajectory(trajectory, &model.robot, "cycle.json")
         .context("making the cycle playable in the engine")?;

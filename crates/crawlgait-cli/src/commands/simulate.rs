@@ -15,11 +15,13 @@ pub const DEFAULT_FRICTIONS: [f64; 3] = [0.4, 0.7, 1.0];
 pub const DEFAULT_CYCLES: usize = 20;
 
 /// The settings of each run the flags ask for (one per friction), and the cycle count.
+/// `prefix` is what the command's friction and cycle flags start with after `--` (`sim-` for
+/// `run`'s `--sim-friction`), for the messages.
 pub fn physics_settings(
     args: &PhysicsArgs,
     frictions: Option<&str>,
     cycles: Option<usize>,
-    armature: Option<f64>,
+    prefix: &str,
 ) -> Result<(Vec<SimSettings>, usize)> {
     let mut base = SimSettings::default();
     if let Some(s) = args.effort_scale {
@@ -31,7 +33,10 @@ pub fn physics_settings(
     if let Some(g) = args.engine_servo_gain {
         base.servo.position_gain_per_effort = g;
     }
-    if let Some(a) = armature {
+    if let Some(n) = args.solver_iterations {
+        base.solver_iterations = n;
+    }
+    if let Some(a) = args.armature {
         base.servo.armature_kg_m2 = a;
     }
     let frictions = match frictions {
@@ -41,16 +46,19 @@ pub fn physics_settings(
             .map(|t| {
                 t.trim()
                     .parse::<f64>()
-                    .with_context(|| format!("--friction: {t:?} is not a number"))
+                    .with_context(|| format!("--{prefix}friction: {t:?} is not a number"))
             })
             .collect::<Result<Vec<_>>>()?,
     };
     if frictions.is_empty() || frictions.len() > 16 {
-        bail!("--friction: give 1 to 16 values, not {}", frictions.len());
+        bail!(
+            "--{prefix}friction: give 1 to 16 values, not {}",
+            frictions.len()
+        );
     }
     let cycles = cycles.unwrap_or(DEFAULT_CYCLES);
     if !(1..=10_000).contains(&cycles) {
-        bail!("--cycles {cycles}: must be 1 to 10,000");
+        bail!("--{prefix}cycles {cycles}: must be 1 to 10,000");
     }
     let runs = frictions
         .into_iter()
@@ -58,7 +66,10 @@ pub fn physics_settings(
             let mut s = base.clone();
             s.friction = mu;
             s.validate().with_context(|| {
-                format!("--friction {mu} / --effort-scale / --time-step / --engine-servo-gain / --armature")
+                format!(
+                    "--{prefix}friction {mu} / --effort-scale / --time-step / --engine-servo-gain \
+                     / --solver-iterations / --armature"
+                )
             })?;
             Ok(s)
         })
@@ -140,12 +151,8 @@ pub fn summary_lines(r: &SimReport) -> Vec<String> {
 
 /// Runs `crawlgait simulate`.
 pub fn run(args: &SimulateCommand) -> Result<()> {
-    let (runs, cycles) = physics_settings(
-        &args.physics,
-        args.friction.as_deref(),
-        args.cycles,
-        args.armature,
-    )?;
+    let (runs, cycles) =
+        physics_settings(&args.physics, args.friction.as_deref(), args.cycles, "")?;
     let mut robot = load_robot(&args.robot)?;
     if let Some(spec) = &args.profile {
         let profile = crawlgait_core::kinematics::profile::RobotProfile::load(spec)

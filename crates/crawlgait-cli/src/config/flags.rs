@@ -66,6 +66,8 @@ pub const FLAGS_WITHOUT_KEY: &[&str] = &[
     "effort-scale",
     "time-step",
     "engine-servo-gain",
+    "solver-iterations",
+    "armature",
     "no-report",
 ];
 
