@@ -113,13 +113,16 @@ impl std::str::FromStr for ElbowDistanceSetting {
     type Err = String;
 
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        if s.trim().eq_ignore_ascii_case("auto") {
+        let word = s.trim();
+        if word.eq_ignore_ascii_case("auto") {
             return Ok(Self::Auto);
         }
-        s.trim()
-            .parse::<f64>()
+        if word.eq_ignore_ascii_case("middle") {
+            return Ok(Self::Middle);
+        }
+        word.parse::<f64>()
             .map(Self::Metres)
-            .map_err(|_| format!("{s:?} is neither a distance in metres nor auto"))
+            .map_err(|_| format!("{s:?} is neither a distance in metres nor auto or middle"))
     }
 }
 

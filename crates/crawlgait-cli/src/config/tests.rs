@@ -246,8 +246,10 @@ fn written_settings_read_back_equal_with_every_option_set() {
     assert!(RunConfig::parse(&text).unwrap().0 == config);
 }
 
+/// The file and the flag take the same three forms: metres, `auto` and `middle` (the flag's
+/// parser refused `middle`, which its help and the file offered).
 #[test]
-fn the_elbow_distance_is_metres_or_auto() {
+fn the_elbow_distance_is_metres_auto_or_middle() {
     let (c, _) = RunConfig::parse("[robot]\nelbow_distance_m = \"AUTO\"\n").unwrap();
     assert_eq!(c.robot.elbow_distance_m, Some(ElbowDistanceSetting::Auto));
     let (c, _) = RunConfig::parse("[robot]\nelbow_distance_m = 0.41\n").unwrap();
@@ -260,6 +262,21 @@ fn the_elbow_distance_is_metres_or_auto() {
     assert_eq!("auto".parse(), Ok(ElbowDistanceSetting::Auto));
     assert_eq!(" 0.4 ".parse(), Ok(ElbowDistanceSetting::Metres(0.4)));
     assert!("0.4m".parse::<ElbowDistanceSetting>().is_err());
+    let (c, _) = RunConfig::parse("[robot]\nelbow_distance_m = \"middle\"\n").unwrap();
+    assert_eq!(c.robot.elbow_distance_m, Some(ElbowDistanceSetting::Middle));
+    assert_eq!(" Middle".parse(), Ok(ElbowDistanceSetting::Middle));
+    for setting in [
+        ElbowDistanceSetting::Auto,
+        ElbowDistanceSetting::Middle,
+        ElbowDistanceSetting::Metres(0.4125),
+    ] {
+        assert_eq!(setting.to_string().parse(), Ok(setting), "{setting}");
+    }
+    let m = "far".parse::<ElbowDistanceSetting>().unwrap_err();
+    assert!(
+        m.contains("far") && m.contains("auto") && m.contains("middle"),
+        "{m}"
+    );
 }
 
 fn error_of(text: &str) -> String {
