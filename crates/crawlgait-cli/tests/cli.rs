@@ -184,6 +184,18 @@ fn a_given_elbow_distance_is_used_and_has_no_interval() {
     assert!(value["elbow_distance_choice"].is_null());
 }
 
+/// `--elbow-distance middle` is the default said explicitly: the same distance and pose.
+#[test]
+fn middle_is_the_default_elbow_distance_said_explicitly() {
+    let default = pose_json(&[]);
+    let middle = pose_json(&["--elbow-distance", "middle"]);
+    assert_eq!(
+        default["elbow_distance_m"].as_f64().unwrap().to_bits(),
+        middle["elbow_distance_m"].as_f64().unwrap().to_bits()
+    );
+    assert_eq!(default["joints"], middle["joints"]);
+}
+
 #[test]
 fn the_nao_from_files_matches_the_embedded_nao() {
     let embedded = pose_json(&["--elbow-distance", "0.38"]);
