@@ -571,3 +571,21 @@ fn the_wrists_level_the_hands_palm_down_or_palm_up() {
     println!("wrists: {level} hands level, {held} wrists held at a limit");
     assert!(level > 100, "{level}");
 }
+
+/// The messages' joint text: the value and the limits in degrees, one decimal, and the note.
+/// LShoulderPitch's URDF limits are +-2.0857 rad (+-119.5 deg).
+#[test]
+fn a_joint_against_its_limits_reads_in_degrees() {
+    use crawlgait_core::kinematics::crawl_pose::joint_against_limits;
+    let (crawl, _) = CrawlModel::nao().unwrap();
+    let robot = &crawl.robot;
+    let j = robot.joint_id("LShoulderPitch").unwrap();
+    assert_eq!(
+        joint_against_limits(robot, j, deg_to_rad(28.64), ""),
+        "LShoulderPitch 28.6 deg (limits -119.5..119.5)"
+    );
+    assert_eq!(
+        joint_against_limits(robot, j, deg_to_rad(-130.0), ", beyond"),
+        "LShoulderPitch -130.0 deg (limits -119.5..119.5, beyond)"
+    );
+}

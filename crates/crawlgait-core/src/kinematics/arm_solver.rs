@@ -19,7 +19,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use nalgebra::{IsometryMatrix3, Matrix4, SMatrix, SVector, Vector3, Vector4};
 
 use super::crawl_model::{CrawlModel, wrap_angle};
-use super::crawl_pose::limit_excess;
+use super::crawl_pose::{joint_against_limits, limit_excess};
 use super::forward::{forward_kinematics, joint_motion};
 use crate::model::{JointKind, RobotModel, Workspace};
 use crate::{Error, Result};
@@ -466,19 +466,12 @@ fn unreachable_arm(
         .map(|k| {
             let j = ids[k];
             let value = wrapped_joint_value(robot, j, closest.1[k]);
-            let l = robot.joints()[j].limits;
             let beyond = if limit_excess(robot, j, value) > 0.0 {
                 ", beyond"
             } else {
                 ""
             };
-            format!(
-                "{} {:.1} deg (limits {:.1}..{:.1}{beyond})",
-                robot.joints()[j].name,
-                value.to_degrees(),
-                l.lower.to_degrees(),
-                l.upper.to_degrees()
-            )
+            joint_against_limits(robot, j, value, beyond)
         })
         .collect();
     let elbow_name = &robot.frame(chain.elbow.frame).name;

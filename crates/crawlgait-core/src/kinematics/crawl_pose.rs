@@ -302,6 +302,20 @@ pub fn limit_excess(robot: &RobotModel, j: usize, value: f64) -> f64 {
     (l.lower - value).max(value - l.upper).max(0.0)
 }
 
+/// `"NAME x deg (limits a..bNOTE)"`: joint `j` at `value` (rad) against its limits, in degrees
+/// with one decimal, for messages (`note` e.g. `", beyond"` or `""`).
+pub fn joint_against_limits(robot: &RobotModel, j: usize, value: f64, note: &str) -> String {
+    let joint = &robot.joints()[j];
+    let l = joint.limits;
+    format!(
+        "{} {:.1} deg (limits {:.1}..{:.1}{note})",
+        joint.name,
+        value.to_degrees(),
+        l.lower.to_degrees(),
+        l.upper.to_degrees()
+    )
+}
+
 /// Turns each wrist so the hand is level, when the profile names wrist joints: its local z up
 /// (palm down on the Nao), or down with the profile's `arm.palm = "up"`; clamped at the wrist's
 /// limits where they do not allow it ([`unlevel_wrists`] names them).

@@ -11,6 +11,7 @@
 use nalgebra::{DMatrix, DVector, IsometryMatrix3, Vector3};
 
 use crate::kinematics::crawl_model::CrawlModel;
+use crate::kinematics::crawl_pose::joint_against_limits;
 use crate::kinematics::forward::{forward_kinematics, frame_placement};
 use crate::model::Workspace;
 use crate::{Error, Result};
@@ -39,19 +40,8 @@ pub(super) struct PlantedArm {
 fn limits_note(model: &CrawlModel, joints: &[usize], q: &[f64]) -> String {
     let beyond: Vec<String> = joints
         .iter()
-        .filter_map(|&j| {
-            let joint = &model.robot.joints()[j];
-            let l = joint.limits;
-            (!l.contains(q[j], 1e-9)).then(|| {
-                format!(
-                    "{} {:.1} deg (limits {:.1}..{:.1})",
-                    joint.name,
-                    q[j].to_degrees(),
-                    l.lower.to_degrees(),
-                    l.upper.to_degrees()
-                )
-            })
-        })
+        .filter(|&&j| !model.robot.joints()[j].limits.contains(q[j], 1e-9))
+        .map(|&j| joint_against_limits(&model.robot, j, q[j], ""))
         .collect();
     if beyond.is_empty() {
         String::new()
