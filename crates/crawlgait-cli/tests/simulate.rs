@@ -121,6 +121,10 @@ fn simulate_plays_a_motion_and_writes_what_it_measured() {
         "0.7",
         "--engine-servo-gain",
         "30",
+        "--solver-iterations",
+        "2",
+        "--armature",
+        "0.0005",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -137,6 +141,15 @@ fn simulate_plays_a_motion_and_writes_what_it_measured() {
     assert_eq!(r["cycles"], 1);
     assert_eq!(r["settings"]["servo"]["position_gain_per_effort"], 30.0);
     assert_eq!(r["settings"]["friction_in_position_correction"], true);
+    // Every physics flag reaches the engine's settings, and the armature the servos' inertia.
+    assert_eq!(r["settings"]["solver_iterations"], 2);
+    assert_eq!(r["settings"]["servo"]["armature_kg_m2"], 0.0005);
+    for servo in r["servos"].as_array().unwrap() {
+        assert!(
+            servo["inertia_kg_m2"].as_f64().unwrap() >= 0.0005,
+            "{servo}"
+        );
+    }
     // Held still lying face down: no fall, no progress, the body low.
     assert_eq!(r["summary"]["fell"], false);
     let forward = r["summary"]["forward_per_cycle_m"].as_f64().unwrap();
