@@ -100,6 +100,17 @@ pub enum ElbowDistanceSetting {
 }
 
 impl ElbowDistanceSetting {
+    /// `auto` or `middle` (any case), the words the flag and the file both take.
+    fn keyword(word: &str) -> Option<Self> {
+        if word.eq_ignore_ascii_case("auto") {
+            Some(Self::Auto)
+        } else if word.eq_ignore_ascii_case("middle") {
+            Some(Self::Middle)
+        } else {
+            None
+        }
+    }
+
     /// The distance when given in metres.
     pub fn metres(self) -> Option<f64> {
         match self {
@@ -114,11 +125,8 @@ impl std::str::FromStr for ElbowDistanceSetting {
 
     fn from_str(s: &str) -> std::result::Result<Self, String> {
         let word = s.trim();
-        if word.eq_ignore_ascii_case("auto") {
-            return Ok(Self::Auto);
-        }
-        if word.eq_ignore_ascii_case("middle") {
-            return Ok(Self::Middle);
+        if let Some(setting) = Self::keyword(word) {
+            return Ok(setting);
         }
         word.parse::<f64>()
             .map(Self::Metres)
@@ -156,11 +164,11 @@ impl<'de> Deserialize<'de> for ElbowDistanceSetting {
         }
         match Raw::deserialize(d)? {
             Raw::Number(v) => Ok(Self::Metres(v)),
-            Raw::Text(t) if t.eq_ignore_ascii_case("auto") => Ok(Self::Auto),
-            Raw::Text(t) if t.eq_ignore_ascii_case("middle") => Ok(Self::Middle),
-            Raw::Text(t) => Err(serde::de::Error::custom(format!(
-                "{t:?} is neither a distance in metres nor \"auto\" or \"middle\""
-            ))),
+            Raw::Text(t) => Self::keyword(&t).ok_or_else(|| {
+                serde::de::Error::custom(format!(
+                    "{t:?} is neither a distance in metres nor \"auto\" or \"middle\""
+                ))
+            }),
         }
     }
 }
