@@ -162,7 +162,7 @@ pub fn pose_fields(model: &CrawlModel, pose: &CrawlPose) -> Value {
                 "joint": w.joint,
                 "held_rad": w.held_rad,
                 "level_rad": w.level_rad,
-                "other_palm": w.other_palm_value,
+                "other_palm": w.other_palm_value(),
                 "other_level_rad": w.other_level_rad,
                 "other_within_limits": w.other_within_limits,
             }))
@@ -276,7 +276,7 @@ fn pose_text(loaded: &LoadedCrawlModel, pose: &CrawlPose) -> String {
             if w.other_within_limits {
                 format!(
                     ", within its limits: set `palm = \"{}\"` in the profile's [arm]",
-                    w.other_palm_value
+                    w.other_palm_value()
                 )
             } else {
                 ", beyond them too".into()
@@ -291,8 +291,8 @@ struct UnlevelWrist {
     joint: String,
     held_rad: f64,
     limits_rad: [f64; 2],
-    /// The other way up than the profile's (`"up"` or `"down"`, the profile's `palm` value).
-    other_palm_value: &'static str,
+    /// The profile's way up.
+    palm: Palm,
     level_rad: f64,
     other_level_rad: f64,
     other_within_limits: bool,
@@ -301,25 +301,30 @@ struct UnlevelWrist {
 impl UnlevelWrist {
     /// The profile's way up, in words.
     fn palm(&self) -> &'static str {
-        if self.other_palm_value == "up" {
-            "palm down"
-        } else {
-            "palm up"
+        match self.palm {
+            Palm::Down => "palm down",
+            Palm::Up => "palm up",
         }
     }
 
     /// The other way up, in words.
     fn other_palm(&self) -> &'static str {
-        if self.other_palm_value == "up" {
-            "palm up"
-        } else {
-            "palm down"
+        match self.palm {
+            Palm::Down => "palm up",
+            Palm::Up => "palm down",
+        }
+    }
+
+    /// The other way up as the profile's `palm` value.
+    fn other_palm_value(&self) -> &'static str {
+        match self.palm {
+            Palm::Down => "up",
+            Palm::Up => "down",
         }
     }
 }
 
 fn unlevel_wrists(model: &CrawlModel, pose: &CrawlPose) -> Vec<UnlevelWrist> {
-    let up = model.profile.arm.palm == Palm::Up;
     pose.unlevel_wrists
         .iter()
         .map(|&(j, level)| {
@@ -329,7 +334,7 @@ fn unlevel_wrists(model: &CrawlModel, pose: &CrawlPose) -> Vec<UnlevelWrist> {
                 joint: model.robot.joints()[j].name.clone(),
                 held_rad: pose.q[j],
                 limits_rad: [l.lower, l.upper],
-                other_palm_value: if up { "down" } else { "up" },
+                palm: model.profile.arm.palm,
                 level_rad: level,
                 other_level_rad: other,
                 other_within_limits: l.lower <= other && other <= l.upper,
