@@ -98,9 +98,9 @@ fn profile_defaults(
 pub fn run(args: &RunCommand) -> Result<()> {
     let started = Instant::now();
     let mut resolved: Resolved = resolve(args)?;
-    // The physics check's flags are checked now, not after seconds of design (with the check
-    // skipped too: a bad value is a mistake either way).
-    super::simulate::physics_settings(
+    // The physics check's settings, read and checked now, not after seconds of design (with
+    // the check skipped too: a bad value is a mistake either way).
+    let (runs, cycles) = super::simulate::physics_settings(
         &args.physics,
         args.sim_friction.as_deref(),
         args.sim_cycles,
@@ -320,7 +320,7 @@ pub fn run(args: &RunCommand) -> Result<()> {
             optimized: &checked,
         };
         let played = reference.as_ref().map(|(d, c)| (&d.model, c));
-        let compared = physics(&inputs, &checked.trajectory, played, args, &dir)?;
+        let compared = physics(&inputs, &checked.trajectory, played, (&runs, cycles), &dir)?;
         if let (Some((json, _)), Some((chosen_run, default_run))) = (&search_record, compared) {
             let (record, line) = elbow_search::physics_record(json, &chosen_run, &default_run);
             println!("{line}");
@@ -363,32 +363,27 @@ pub fn run(args: &RunCommand) -> Result<()> {
 ///
 /// With a `reference` (the default elbow distance's model and cycle, when the distance was
 /// searched), that cycle is played too at the validation friction, after the nominal one; the
-/// chosen cycle's run at that friction and the reference's are returned.
+/// chosen cycle's run at that friction and the reference's are returned. `runs` and `cycles`
+/// are the flags' settings ([`super::simulate::physics_settings`]), read before the design.
 fn physics(
     inputs: &stroke_validation::Inputs<'_>,
     trajectory: &crawlgait_core::export::Trajectory,
     reference: Option<(&CrawlModel, &super::gait::CheckedCycle)>,
-    args: &RunCommand,
+    (runs, cycles): (&[crawlgait_sim::SimSettings], usize),
     dir: &std::path::Path,
 ) -> Result<Option<(crawlgait_sim::SimReport, crawlgait_sim::SimReport)>> {
     let model = inputs.model;
-    let (runs, cycles) = super::simulate::physics_settings(
-        &args.physics,
-        args.sim_friction.as_deref(),
-        args.sim_cycles,
-        "sim-",
-    )?;
     let motion = crawlgait_sim::Motion::from_trajectory(trajectory, &model.robot, "cycle.json")
         .context("making the cycle playable in the engine")?;
     let nominal = stroke_validation::nominal_cycle(inputs);
-    let chosen = stroke_validation::validation_settings(&runs)
+    let chosen = stroke_validation::validation_settings(runs)
         .context("the physics check has no run")?
         .clone();
     let started = std::time::Instant::now();
     let extra = 1 + usize::from(reference.is_some());
     let bar = super::simulate::cycles_bar((runs.len() + extra) * cycles);
     let (reports, (nominal_run, reference_run)) = rayon::join(
-        || super::simulate::simulate_all(&model.robot, &motion, &runs, cycles, &bar),
+        || super::simulate::simulate_all(&model.robot, &motion, runs, cycles, &bar),
         || {
             let nominal_run = match &nominal {
                 Ok(c) => stroke_validation::simulate_nominal(model, c, &chosen, cycles, &bar),
