@@ -16,7 +16,7 @@ use crawlgait_core::statics::quasi_static::{
     Contact, StaticsScratch, StaticsSettings, StaticsSolution, StaticsStatus, WarmStart,
     solve_quasi_static_warm,
 };
-use crawlgait_core::statics::table::PoseStatus;
+use crawlgait_core::statics::table::{PoseStatus, TorqueTable};
 use crawlgait_core::statics::table_builder::{build_torque_table, pose_statics};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Unit, Vector3};
@@ -131,6 +131,28 @@ fn bench(c: &mut Criterion) {
         );
     }
     report("warm", &mut warm_paths);
+
+    // The same torques as stop 26's builder (commit d1bca3f) on its nine rows at d_e 0.4 m
+    // (`tests/data/table-stop26-d0400-rows.bin`; target 1e-9 N m, issue #16).
+    let reference = TorqueTable::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/table-stop26-d0400-rows.bin"),
+    )
+    .expect("the stop 26 rows");
+    let at = model.with_elbow_distance(0.4).expect("d_e 0.4 m");
+    let rows = build_torque_table(&at, &reference.grid, &settings, &|_| {}).expect("table");
+    let largest = rows
+        .poses
+        .iter()
+        .zip(&reference.poses)
+        .flat_map(|(a, b)| a.torques_nm.iter().zip(&b.torques_nm))
+        .filter(|(x, y)| !(x.is_nan() && y.is_nan()))
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0f64, f64::max);
+    eprintln!(
+        "Table 1: largest torque difference to stop 26's builder on its {} poses: {largest:.1e} N m (target 1e-9)",
+        reference.poses.len()
+    );
 
     c.bench_function("build_torque_table (Table 1, 9,975 poses)", |b| {
         b.iter(|| build_torque_table(&model, black_box(&grid), &settings, &|_| {}).expect("table"))

@@ -351,3 +351,41 @@ fn table_is_independent_of_the_thread_count() {
         }
     }
 }
+
+/// The table builder gives the same torques as the builder of stop 26 (commit d1bca3f, the
+/// null-space solve and a solve on the cones after every Newton step), to 1e-9 N m: its table
+/// of nine Table 1 rows (theta3 -5, 15, 35 deg x theta4 -30, -10, 10 deg, every alpha; d_e
+/// 0.4 m), written by `crawlgait table --elbow-distance 0.4 --theta3 -5:35:20 --theta4
+/// -30:10:20 --out tests/data/table-stop26-d0400-rows.bin` at that commit. The rows are those
+/// of the whole table bit for bit (each row starts cold). The joint angles are the same bits;
+/// the forces may differ along the squeeze of two contacts on one body, which no torque sees.
+#[test]
+fn the_table_matches_the_stop_26_builder_to_1e_9_n_m() {
+    use crawlgait_core::kinematics::crawl_model::CrawlModel;
+    use crawlgait_core::statics::table::TorqueTable;
+    use crawlgait_core::statics::table_builder::build_torque_table;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/table-stop26-d0400-rows.bin");
+    let reference = TorqueTable::load(&path).unwrap();
+    assert_eq!(reference.poses.len(), 225);
+    let (crawl, _) = CrawlModel::nao().unwrap();
+    let crawl = crawl.with_elbow_distance(0.4).unwrap();
+    let settings = StaticsSettings::new(&crawl.robot);
+    let table = build_torque_table(&crawl, &reference.grid, &settings, &|_| {}).unwrap();
+    assert_eq!(table.torque_names, reference.torque_names);
+    let mut largest = 0.0f64;
+    for (i, (new, old)) in table.poses.iter().zip(&reference.poses).enumerate() {
+        assert_eq!(new.status, old.status, "pose {i}");
+        for (a, b) in new.angles_rad.iter().zip(&old.angles_rad) {
+            assert_eq!(a.to_bits(), b.to_bits(), "pose {i}: angles");
+        }
+        for (a, b) in new.torques_nm.iter().zip(&old.torques_nm) {
+            if a.is_nan() && b.is_nan() {
+                continue;
+            }
+            largest = largest.max((a - b).abs());
+        }
+    }
+    eprintln!("largest torque difference to the stop 26 builder: {largest:.3e} N m");
+    assert!(largest <= 1e-9, "{largest:e} N m");
+}

@@ -24,6 +24,7 @@ use crawlgait_core::statics::gravity::{default_gravity, generalized_gravity_fixe
 use crawlgait_core::statics::grid::Grid3;
 use crawlgait_core::statics::grid::GridAxis;
 use crawlgait_core::statics::quasi_static::StaticsSettings;
+use crawlgait_core::statics::table::TorqueTable;
 use crawlgait_core::statics::table_builder::{build_torque_table, pose_statics};
 use crawlgait_core::units::deg_to_rad;
 
@@ -93,6 +94,32 @@ fn elbow_search_bench(model: &CrawlModel, grid: &Grid3, statics: &StaticsSetting
     println!(
         "  chose d_e {:.4} m",
         searched.chosen.model.chain.elbow_distance
+    );
+    Ok(())
+}
+
+/// The table of stop 26's builder (commit d1bca3f) on nine Table 1 rows at d_e 0.4 m (see the
+/// test `the_table_matches_the_stop_26_builder_to_1e_9_n_m`).
+const STOP_26_ROWS: &[u8] =
+    include_bytes!("../../../crawlgait-core/tests/data/table-stop26-d0400-rows.bin");
+
+/// Prints the largest torque difference of today's builder to stop 26's on its rows (target
+/// 1e-9 N m, issue #16).
+fn same_as_stop_26(model: &CrawlModel, settings: &StaticsSettings) -> Result<()> {
+    let reference = TorqueTable::from_binary(STOP_26_ROWS, "<stop 26 rows>")?;
+    let at = model.with_elbow_distance(0.4)?;
+    let table = build_torque_table(&at, &reference.grid, settings, &|_| {})?;
+    let mut largest = 0.0f64;
+    for (new, old) in table.poses.iter().zip(&reference.poses) {
+        for (a, b) in new.torques_nm.iter().zip(&old.torques_nm) {
+            if !(a.is_nan() && b.is_nan()) {
+                largest = largest.max((a - b).abs());
+            }
+        }
+    }
+    println!(
+        "  the same torques as stop 26's builder on its {} poses (9 rows, d_e 0.4 m): largest difference {largest:.1e} N m (target 1e-9)",
+        reference.poses.len()
     );
     Ok(())
 }
@@ -174,6 +201,7 @@ pub fn run(args: &BenchCommand) -> Result<()> {
         ),
         start.elapsed(),
     );
+    same_as_stop_26(&model, &settings)?;
     elbow_search_bench(&model, &grid, &settings)?;
     let seed = Seed12 {
         alpha_start_rad: deg_to_rad(-45.0),

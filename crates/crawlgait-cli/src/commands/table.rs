@@ -53,6 +53,9 @@ pub fn run(args: &TableCommand) -> Result<()> {
         None => println!(" (given)"),
     }
     println!("  written to {}", args.out.display());
+    // The process ends here: its exit returns the table's memory at once, where dropping it
+    // frees its tens of thousands of allocations one by one (about 3 ms for Table 1).
+    std::mem::forget(table);
     Ok(())
 }
 

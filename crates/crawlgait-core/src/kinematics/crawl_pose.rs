@@ -9,7 +9,7 @@ use nalgebra::{IsometryMatrix3, Point3, Vector3};
 use super::center_of_mass::center_of_mass;
 use super::closed_chain::ClosedChainPose;
 use super::crawl_model::{CrawlModel, wrap_angle};
-use super::forward::{forward_kinematics, frame_placement};
+use super::forward::{forward_kinematics, forward_kinematics_of, frame_placement};
 use super::profile::{ArmMethod, Palm};
 use crate::model::{RobotModel, Shape, Workspace};
 use crate::{Error, Result};
@@ -264,7 +264,9 @@ fn nao_arms(
         q[yaw] = 0.0;
         q[elbow_roll] = 0.0;
     }
-    forward_kinematics(robot, ws, base, q);
+    // Only the bodies the yaw joints hang from are read: their chains from the root.
+    let yaws = [model.joints.arm[0][1], model.joints.arm[1][1]];
+    forward_kinematics_of(robot, ws, base, q, &joints_above(robot, &yaws));
     for side in 0..2 {
         let [_, yaw, elbow_roll] = model.joints.arm[side];
         let yaw_joint = &robot.joints()[yaw];
@@ -296,6 +298,24 @@ fn nao_arms(
     Ok(())
 }
 
+/// The joints between the root and the parent bodies of `joints` (not `joints` themselves), in
+/// model order (parents before children): what [`forward_kinematics_of`] must place for those
+/// bodies.
+fn joints_above(robot: &RobotModel, joints: &[usize]) -> Vec<usize> {
+    let mut chain = Vec::new();
+    for &j in joints {
+        let mut body = robot.joints()[j].parent_body;
+        while let Some(p) = robot.bodies()[body].parent_joint {
+            if !chain.contains(&p) {
+                chain.push(p);
+            }
+            body = robot.joints()[p].parent_body;
+        }
+    }
+    chain.sort_unstable();
+    chain
+}
+
 /// How far `value` lies outside joint `j`'s limits (0 inside).
 pub fn limit_excess(robot: &RobotModel, j: usize, value: f64) -> f64 {
     let l = robot.joints()[j].limits;
@@ -323,7 +343,14 @@ fn level_hands(model: &CrawlModel, ws: &mut Workspace, base: &IsometryMatrix3<f6
     let Some(wrists) = model.arm_layout.wrists else {
         return;
     };
-    forward_kinematics(&model.robot, ws, base, q);
+    // Only the bodies the wrists hang from are read: their chains from the root.
+    forward_kinematics_of(
+        &model.robot,
+        ws,
+        base,
+        q,
+        &joints_above(&model.robot, &wrists),
+    );
     for (side, &w) in wrists.iter().enumerate() {
         let l = model.robot.joints()[w].limits;
         q[w] = level_angle(model, ws, side, w).clamp(l.lower, l.upper);

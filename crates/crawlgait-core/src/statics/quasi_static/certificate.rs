@@ -35,32 +35,54 @@ use crate::kinematics::jacobian::BASE_DOF;
 pub const CERTIFICATE_TOLERANCE_RELATIVE: f64 = 5e-7;
 
 impl Problem {
-    /// `||L^{-1} r||^2 = r^T H^{-1} r`, or infinity if `H` is not positive definite.
+    /// `r^T H^{-1} r`, or infinity if `H` is not positive definite: `H` is block diagonal over
+    /// the contact groups, so each group's block is factored (once per pose) and solved alone.
     pub(super) fn inverse_quadratic(&mut self, r: &[f64]) -> f64 {
         let m = self.m;
         if self.factored.is_none() {
-            self.factored = Some(cholesky_rows(&self.hessian, &mut self.factor, m));
+            let mut ok = true;
+            let mut offset = 0;
+            for g in 0..self.group_count {
+                let rows = &self.group_rows[self.group_offsets[g]..self.group_offsets[g + 1]];
+                let size = rows.len();
+                let block = &mut self.factor[offset..offset + size * size];
+                for (a, &i) in rows.iter().enumerate() {
+                    for (b, &j) in rows.iter().enumerate().take(a + 1) {
+                        block[a * size + b] = self.hessian[i * m + j];
+                    }
+                }
+                ok &= cholesky_rows(block, size);
+                offset += size * size;
+            }
+            self.factored = Some(ok);
         }
         if self.factored != Some(true) {
             return f64::INFINITY;
         }
-        let l = &self.factor;
         let x = &mut self.work.p[..m];
-        x.copy_from_slice(r);
         let mut total = 0.0;
-        for i in 0..m {
-            let s = x[i] - dot(&l[i * m..i * m + i], &x[..i]);
-            x[i] = s / l[i * m + i];
-            total += x[i] * x[i];
+        let mut offset = 0;
+        for g in 0..self.group_count {
+            let rows = &self.group_rows[self.group_offsets[g]..self.group_offsets[g + 1]];
+            let size = rows.len();
+            for (xa, &i) in x.iter_mut().zip(rows) {
+                *xa = r[i];
+            }
+            let l = &self.factor[offset..offset + size * size];
+            for i in 0..size {
+                let s = x[i] - dot(&l[i * size..i * size + i], &x[..i]);
+                x[i] = s / l[i * size + i];
+                total += x[i] * x[i];
+            }
+            offset += size * size;
         }
         total
     }
 }
 
-/// Lower Cholesky factor of the row-major `m x m` matrix `h` into `l` (its lower triangle);
+/// In-place lower Cholesky factor of the row-major `m x m` matrix `l` (its lower triangle);
 /// false if a pivot is not positive and finite.
-fn cholesky_rows(h: &[f64], l: &mut [f64], m: usize) -> bool {
-    l[..m * m].copy_from_slice(&h[..m * m]);
+fn cholesky_rows(l: &mut [f64], m: usize) -> bool {
     for j in 0..m {
         let row_j = &mut l[j * m..(j + 1) * m];
         let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
@@ -104,21 +126,20 @@ pub(super) fn certificate(
     let m = problem.m;
     let mu = problem.mu;
     // Gradient H f - q.
-    let mut gradient = vec![0.0; m];
+    let mut gradient = std::mem::take(&mut problem.work.gradient);
+    gradient.clear();
+    gradient.resize(m, 0.0);
     for i in 0..m {
         let row = &problem.hessian[i * m..(i + 1) * m];
         gradient[i] = dot(row, f) - problem.linear[i];
     }
-    let mut reduced_gradient: Vec<f64> = columns
-        .iter()
-        .map(|col| {
-            let c3 = 3 * col.contact;
-            col.u.x * gradient[c3] + col.u.y * gradient[c3 + 1] + col.u.z * gradient[c3 + 2]
-        })
-        .collect();
-    debug_assert_eq!(reduced_gradient.len(), reduced.k);
-    let lambda = reduced.multiplier(&mut reduced_gradient);
-    let mut residual = vec![0.0; m];
+    // The balance multiplier of the working set's own optimality conditions (the least-squares
+    // multiplier of the reduced gradient, which those conditions make exact).
+    debug_assert_eq!(columns.len(), reduced.k);
+    let lambda = reduced.lambda;
+    let mut residual = std::mem::take(&mut problem.work.residual);
+    residual.clear();
+    residual.resize(m, 0.0);
     let mut complementarity = 0.0;
     let mut readings = vec![DualReading::default(); states.len()];
     for (c, state) in states.iter().enumerate() {
@@ -171,5 +192,7 @@ pub(super) fn certificate(
         }
     }
     let gap = 0.5 * problem.inverse_quadratic(&residual) + complementarity;
+    problem.work.gradient = gradient;
+    problem.work.residual = residual;
     (gap, readings)
 }

@@ -61,6 +61,8 @@ pub(crate) fn assemble(
         }
     }
 
+    let m = 3 * contacts.len();
+    let (rows, cols) = scratch.jacobian.shape();
     for (c, contact) in contacts.iter().enumerate() {
         point_jacobian_into(
             model,
@@ -70,40 +72,62 @@ pub(crate) fn assemble(
             true,
             &mut scratch.jacobian,
         );
+        // Column-major slices: the Jacobian is 3 x (6 + nq), the balance 6 x m, the joint map
+        // nq x m.
+        let jacobian = scratch.jacobian.as_slice();
+        debug_assert_eq!((rows, cols), (3, BASE_DOF + nq));
         for k in 0..3 {
             let column = 3 * c + k;
-            for i in 0..BASE_DOF {
-                scratch.balance[(i, column)] = scratch.jacobian[(k, i)];
+            let balance =
+                &mut scratch.balance.as_mut_slice()[column * BASE_DOF..(column + 1) * BASE_DOF];
+            for (i, b) in balance.iter_mut().enumerate() {
+                *b = jacobian[i * rows + k];
             }
-            for j in 0..nq {
-                scratch.joint_map[(j, column)] = scratch.jacobian[(k, BASE_DOF + j)];
+            let joints = &mut scratch.joint_map.as_mut_slice()[column * nq..(column + 1) * nq];
+            for (j, v) in joints.iter_mut().enumerate() {
+                *v = jacobian[(BASE_DOF + j) * rows + k];
             }
         }
     }
+    debug_assert_eq!(scratch.balance.ncols(), m);
 
-    // Weighted, folded maps: columns of a column-major matrix are contiguous slices.
+    // Weighted, folded maps: columns of a column-major matrix are contiguous slices. The
+    // weights' square roots and the mimic followers once, then every column.
+    scratch.sqrt_weights.clear();
+    scratch
+        .sqrt_weights
+        .extend(weights.iter().take(nq).map(|w| w.sqrt()));
+    let followers: Vec<(usize, usize, f64)> = model
+        .joints()
+        .iter()
+        .enumerate()
+        .filter_map(|(j, joint)| joint.mimic.map(|mm| (j, mm.leader, mm.multiplier)))
+        .collect();
+    let sqrt_weights = &scratch.sqrt_weights;
+    let weigh = |torques: &mut [f64]| {
+        if torques.len() != nq || sqrt_weights.len() != nq {
+            return;
+        }
+        for &(j, leader, multiplier) in &followers {
+            torques[leader] += multiplier * torques[j];
+            torques[j] = 0.0;
+        }
+        for (t, w) in torques.iter_mut().zip(sqrt_weights) {
+            *t *= w;
+        }
+    };
     scratch.weighted_map.copy_from(&scratch.joint_map);
     for column in scratch
         .weighted_map
         .as_mut_slice()
         .chunks_exact_mut(nq.max(1))
     {
-        fold_and_weigh(model, weights, column);
+        weigh(column);
     }
     scratch
         .weighted_gravity
         .copy_from(&scratch.gravity.rows(BASE_DOF, nq));
-    fold_and_weigh(model, weights, scratch.weighted_gravity.as_mut_slice());
-}
-
-fn fold_and_weigh(model: &RobotModel, weights: &[f64], torques: &mut [f64]) {
-    if torques.len() != model.nq() {
-        return;
-    }
-    model.fold_mimic_torques(torques);
-    for (t, w) in torques.iter_mut().zip(weights) {
-        *t *= w.sqrt();
-    }
+    weigh(scratch.weighted_gravity.as_mut_slice());
 }
 
 /// Writes `H = B^T B + eps I` into `scratch.hessian` and returns `eps`

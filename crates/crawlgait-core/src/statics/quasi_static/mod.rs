@@ -31,15 +31,16 @@
 //!    satisfies its bounds, this is the answer.
 //! 2. Otherwise the *working set* ([`sliding`]): every contact is free, dropped (it lifts off,
 //!    force zero) or sliding (on its friction-cone surface along a slip direction); the
-//!    equality-constrained problem of each working set is solved exactly (null-space method),
-//!    the slip directions by a globalised Newton iteration, and the result is accepted only with
-//!    a duality-gap certificate bounding the weighted torques' distance to the exact optimum of
+//!    equality-constrained problem of each working set is solved exactly (range-space method on
+//!    the limbs' blocks), the slip directions by Newton's method (one small solve per step, see
+//!    [`sliding`]), and the result is accepted only with a duality-gap certificate bounding the weighted torques' distance to the exact optimum of
 //!    the cone program (the lift-off-only proof is in [`active_set`]). This covers both cases of
 //!    the Nao's crawl: the inner toe corners lift off, and a toe or forearm point slides. The
 //!    small solve is in `reduced`, the certificate in `certificate`. Over a grid,
 //!    [`solve_quasi_static_warm`] starts each pose from its neighbour's working set
-//!    ([`WarmStart`]) and skips the closed form: about 3 small solves per pose (median) instead
-//!    of 10, and far fewer poses left for Clarabel (111 of Table 1's 9,975 instead of 663).
+//!    ([`WarmStart`]: its states, slip directions, slip sizes and multipliers) and skips the
+//!    closed form: 3.1 small solves per pose over Table 1 instead of about 10 cold, and no pose
+//!    left for Clarabel.
 //! 3. Otherwise *conic* ([`conic`]): the same objective as a QP with second-order cones (friction)
 //!    and a zero cone (balance), solved by Clarabel, then projected back onto the balance
 //!    equations so that the residual is at rounding level.

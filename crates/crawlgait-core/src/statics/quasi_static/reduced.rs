@@ -9,11 +9,16 @@ use crate::kinematics::jacobian::BASE_DOF;
 
 /// The problem data of one pose, dense and row major (`m = 3 n`). Kept in [`StaticsScratch`]
 /// and refilled per pose, so that its buffers are allocated once per thread.
+///
+/// A contact's force moves only the motors between the root and its body, so `H = B^T B` is
+/// block diagonal over *groups* of contacts whose motors overlap (the Nao: both legs, through
+/// the shared hip yaw-pitch motor; each forearm alone). Every product below keeps to the
+/// blocks; the entries between groups are exact zeros.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Problem {
     pub(super) m: usize,
     pub(super) mu: f64,
-    /// `H = B^T B + eps I`, m x m.
+    /// `H = B^T B + eps I`, m x m (zero between groups).
     pub(super) hessian: Vec<f64>,
     /// `q = B^T c`, m.
     pub(super) linear: Vec<f64>,
@@ -25,7 +30,16 @@ pub(crate) struct Problem {
     pub(super) constant: f64,
     pub(super) normals: Vec<Vector3<f64>>,
     pub(super) tangents: Vec<(Vector3<f64>, Vector3<f64>)>,
-    /// Lower Cholesky factor of `H` (row major), computed on the first certificate.
+    /// Each contact's group (contacts of one group share a motor, directly or through others).
+    pub(super) groups: Vec<usize>,
+    /// The number of groups.
+    pub(super) group_count: usize,
+    /// The force components (rows of `H`) in group order, and where each group's start
+    /// (`group_count + 1` offsets).
+    pub(super) group_rows: Vec<usize>,
+    pub(super) group_offsets: Vec<usize>,
+    /// Per group, the Cholesky factor of its block of `H` (lower, row major, one block after the
+    /// other in group order), computed on the first certificate.
     pub(super) factor: Vec<f64>,
     /// Whether `factor` holds this pose's factor (`Some(false)`: `H` is not positive definite).
     pub(super) factored: Option<bool>,
@@ -37,7 +51,8 @@ impl Problem {
     /// Fills the problem of `contacts` from the assembled `scratch` (its own buffers resized if
     /// the size changed).
     pub(super) fn fill(&mut self, contacts: &[Contact], mu: f64, scratch: &StaticsScratch) {
-        let m = 3 * contacts.len();
+        let n = contacts.len();
+        let m = 3 * n;
         let nq = scratch.nq;
         if self.m != m || self.hessian.len() != m * m {
             *self = Self {
@@ -56,15 +71,96 @@ impl Problem {
         // B is column major: column k (the torques of force component k) is contiguous.
         let b = scratch.weighted_map.as_slice();
         let column = |k: usize| &b[k * nq..(k + 1) * nq];
-        for i in 0..m {
-            let bi = column(i);
-            for j in 0..=i {
-                let v = dot(bi, column(j));
-                self.hessian[i * m + j] = v;
-                self.hessian[j * m + i] = v;
+        // Each column's rows from its first to its last nonzero (empty: (0, 0)), and each
+        // contact's hull of its three.
+        let work = &mut self.work;
+        work.support.clear();
+        work.support.extend((0..m).map(|k| {
+            let col = column(k);
+            match col.iter().position(|v| *v != 0.0) {
+                Some(lo) => {
+                    let hi = col.iter().rposition(|v| *v != 0.0).map_or(lo, |i| i + 1);
+                    (lo, hi)
+                }
+                None => (0, 0),
             }
-            self.hessian[i * m + i] += eps;
-            self.linear[i] = dot(bi, scratch.weighted_gravity.as_slice());
+        }));
+        let hull = |c: usize| {
+            let s = &work.support[3 * c..3 * c + 3];
+            let lo = s.iter().filter(|r| r.0 < r.1).map(|r| r.0).min();
+            let hi = s.iter().map(|r| r.1).max().unwrap_or(0);
+            lo.map_or((0, 0), |lo| (lo, hi))
+        };
+        let contact_rows: Vec<(usize, usize)> = (0..n).map(hull).collect();
+        // Groups: contacts joined when their motor rows overlap (union-find).
+        let parent = &mut work.parent;
+        parent.clear();
+        parent.extend(0..n);
+        fn root(parent: &mut [usize], mut c: usize) -> usize {
+            while parent[c] != c {
+                parent[c] = parent[parent[c]];
+                c = parent[c];
+            }
+            c
+        }
+        for c in 0..n {
+            for d in 0..c {
+                // Overlapping row ranges (a superset of sharing a nonzero row: grouping more
+                // than needed costs time, never exactness).
+                let ((lc, hc), (ld, hd)) = (contact_rows[c], contact_rows[d]);
+                if lc.max(ld) < hc.min(hd) {
+                    let (rc, rd) = (root(parent, c), root(parent, d));
+                    parent[rc.max(rd)] = rc.min(rd);
+                }
+            }
+        }
+        self.groups.clear();
+        self.group_count = 0;
+        let mut label = vec![usize::MAX; n];
+        for c in 0..n {
+            let r = root(parent, c);
+            if label[r] == usize::MAX {
+                label[r] = self.group_count;
+                self.group_count += 1;
+            }
+            self.groups.push(label[r]);
+        }
+        self.group_rows.clear();
+        self.group_offsets.clear();
+        for g in 0..self.group_count {
+            self.group_offsets.push(self.group_rows.len());
+            self.group_rows
+                .extend((0..m).filter(|&i| self.groups[i / 3] == g));
+        }
+        self.group_offsets.push(m);
+        // H within the groups (zero between them), q.
+        self.hessian.fill(0.0);
+        let support = &self.work.support;
+        for g in 0..self.group_count {
+            let rows = &self.group_rows[self.group_offsets[g]..self.group_offsets[g + 1]];
+            for (a, &i) in rows.iter().enumerate() {
+                let bi = column(i);
+                let (li, hi) = support[i];
+                for &j in &rows[..=a] {
+                    let (lj, hj) = support[j];
+                    let (lo, up) = (li.max(lj), hi.min(hj));
+                    if lo < up {
+                        let v = dot(&bi[lo..up], &column(j)[lo..up]);
+                        self.hessian[i * m + j] = v;
+                        self.hessian[j * m + i] = v;
+                    }
+                }
+                self.hessian[i * m + i] += eps;
+            }
+        }
+        let gravity = scratch.weighted_gravity.as_slice();
+        for (i, qi) in self.linear.iter_mut().enumerate() {
+            let (li, hi) = support[i];
+            *qi = if li < hi {
+                dot(&column(i)[li..hi], &gravity[li..hi])
+            } else {
+                0.0
+            };
         }
         for i in 0..BASE_DOF {
             for k in 0..m {
@@ -82,6 +178,12 @@ impl Problem {
         self.tangents
             .extend(contacts.iter().map(|c| tangent_basis(&c.normal)));
     }
+
+    /// The contacts in group order (the order of [`super::sliding`]'s basis columns).
+    pub(super) fn contacts_by_group(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.group_count)
+            .flat_map(move |g| (0..self.groups.len()).filter(move |&c| self.groups[c] == g))
+    }
 }
 
 /// One column of the working-set basis: contact `contact`, world direction `u` (unit).
@@ -93,58 +195,76 @@ pub(super) struct Column {
     pub(super) curvature: f64,
 }
 
-/// The reduced solve's factorisation, kept to read the balance multiplier off a gradient.
+/// What a reduced solve leaves besides the forces: the balance multiplier of its optimality
+/// conditions, `P^T (H f - q) + C y = (A P)^T lambda`.
 #[derive(Debug, Clone)]
 pub(super) struct Reduced {
     pub(super) k: usize,
-    /// Householder vectors, `k` entries each (zero above their index), one after the other.
-    reflectors: Vec<f64>,
-    /// Their `beta = 2 / v.v`.
-    betas: [f64; BASE_DOF],
-    /// R (6 x 6 upper, row major) of `(A P)^T = Q R`.
-    r: [[f64; BASE_DOF]; BASE_DOF],
+    /// The balance multiplier `lambda` (6).
+    pub(super) lambda: [f64; BASE_DOF],
 }
 
-impl Reduced {
-    fn reflector(&self, j: usize) -> &[f64] {
-        &self.reflectors[j * self.k..(j + 1) * self.k]
-    }
-
-    /// `x <- Q^T x`.
-    fn apply_qt(&self, x: &mut [f64]) {
-        for j in 0..BASE_DOF {
-            reflect(self.reflector(j), self.betas[j], j, x);
+/// `a += s u v^T` on the lower triangle.
+#[inline]
+fn outer_add(
+    a: &mut [[f64; BASE_DOF]; BASE_DOF],
+    u: &[f64; BASE_DOF],
+    v: &[f64; BASE_DOF],
+    s: f64,
+) {
+    for i in 0..BASE_DOF {
+        let ui = s * u[i];
+        for j in 0..=i {
+            a[i][j] += ui * v[j];
         }
     }
+}
 
-    /// `x <- Q x`.
-    fn apply_q(&self, x: &mut [f64]) {
-        for j in (0..BASE_DOF).rev() {
-            reflect(self.reflector(j), self.betas[j], j, x);
+#[inline]
+fn dot_6(a: &[f64; BASE_DOF], b: &[f64; BASE_DOF]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+}
+
+/// In-place lower Cholesky factor of a 6 x 6 matrix given by its lower triangle; false if a
+/// pivot is not positive and finite.
+fn cholesky_6(a: &mut [[f64; BASE_DOF]; BASE_DOF]) -> bool {
+    for j in 0..BASE_DOF {
+        let mut d = a[j][j];
+        for l in 0..j {
+            d -= a[j][l] * a[j][l];
         }
-    }
-
-    /// Least-squares balance multiplier of a reduced gradient `g` (`(A P)^T lambda ~ g`);
-    /// `g` is overwritten.
-    pub(super) fn multiplier(&self, g: &mut [f64]) -> [f64; BASE_DOF] {
-        self.apply_qt(g);
-        let mut lambda = [0.0; BASE_DOF];
-        for i in (0..BASE_DOF).rev() {
-            let mut s = g[i];
-            for j in (i + 1)..BASE_DOF {
-                s -= self.r[i][j] * lambda[j];
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j][j] = d;
+        for i in (j + 1)..BASE_DOF {
+            let mut s = a[i][j];
+            for l in 0..j {
+                s -= a[i][l] * a[j][l];
             }
-            lambda[i] = s / self.r[i][i];
+            a[i][j] = s / d;
         }
-        lambda
     }
+    true
 }
 
-/// `x <- (I - beta v v^T) x`, `v` zero above `start`.
-fn reflect(v: &[f64], beta: f64, start: usize, x: &mut [f64]) {
-    let (v, x) = (&v[start..], &mut x[start..v.len()]);
-    let s = beta * dot(v, x);
-    axpy(-s, v, x);
+/// `x <- (L L^T)^{-1} x` with `L` from [`cholesky_6`].
+fn solve_6(l: &[[f64; BASE_DOF]; BASE_DOF], x: &mut [f64; BASE_DOF]) {
+    for i in 0..BASE_DOF {
+        let mut s = x[i];
+        for j in 0..i {
+            s -= l[i][j] * x[j];
+        }
+        x[i] = s / l[i][i];
+    }
+    for i in (0..BASE_DOF).rev() {
+        let mut s = x[i];
+        for j in (i + 1)..BASE_DOF {
+            s -= l[j][i] * x[j];
+        }
+        x[i] = s / l[i][i];
+    }
 }
 
 /// `a . b` over the shorter of the two. Four partial sums, so that the products need not wait
@@ -170,48 +290,109 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-/// `y += a x`.
-#[inline]
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += a * xi;
-    }
-}
-
-/// Buffers of [`solve_reduced`] for up to `m` columns (no allocation inside a solve but the
-/// returned forces and factorisation).
+/// Buffers of [`solve_reduced`] and [`Problem::fill`] for up to `m` columns (no allocation
+/// inside a solve but the returned forces and `X`).
 #[derive(Debug, Clone, Default)]
 pub(super) struct ReducedWork {
-    /// `T = H P`, m x k column major.
-    t: Vec<f64>,
-    /// The reduced Hessian, k x k row major, then `Q^T Hr Q` (the lower triangle only).
+    /// The reduced Hessian `K`, k x k row major, its groups' diagonal blocks only (lower
+    /// triangle), then their Cholesky factors.
     hessian: Vec<f64>,
-    /// `(A P)^T`, column major (6 columns of k).
-    x: Vec<f64>,
-    /// `p` and `w` of the two-sided update, k.
+    /// `W = L^{-1} X^T`, k rows of 6.
+    w: Vec<[f64; BASE_DOF]>,
+    /// `X^T = (A P)^T`, k rows of 6.
+    x: Vec<[f64; BASE_DOF]>,
+    /// A scratch vector of `m` (the certificate's triangular solve).
     pub(super) p: Vec<f64>,
     /// The reduced linear term, then the solution `y`, k.
     y: Vec<f64>,
-    /// The trailing block's Cholesky factor, (k - 6)^2.
-    factor: Vec<f64>,
+    /// A correction of `y`, k.
+    t: Vec<f64>,
+    /// The certificate's gradient and residual, m.
+    pub(super) gradient: Vec<f64>,
+    pub(super) residual: Vec<f64>,
+    /// Each force component's first and last-plus-one nonzero row of `B`.
+    support: Vec<(usize, usize)>,
+    /// Union-find parents of the contacts while grouping.
+    parent: Vec<usize>,
 }
 
 impl ReducedWork {
     pub(super) fn new(m: usize) -> Self {
         Self {
-            t: vec![0.0; m * m],
             hessian: vec![0.0; m * m],
-            x: vec![0.0; BASE_DOF * m],
+            w: vec![[0.0; BASE_DOF]; m],
+            x: vec![[0.0; BASE_DOF]; m],
             p: vec![0.0; m],
             y: vec![0.0; m],
-            factor: vec![0.0; m * m],
+            t: vec![0.0; m],
+            gradient: vec![0.0; m],
+            residual: vec![0.0; m],
+            support: Vec::with_capacity(m),
+            parent: Vec::with_capacity(m / 3),
         }
     }
 }
 
-/// Minimises `1/2 y^T (P^T H P + C) y - (P^T q)^T y` subject to `A P y = b`; returns `f = P y`
-/// and the factorisation, or `None` when `A P` is rank deficient or the reduced Hessian is not
-/// positive definite.
+/// The groups of `columns` as index ranges (columns come in group order).
+fn group_ranges<'a>(
+    groups: &'a [usize],
+    columns: &'a [Column],
+) -> impl Iterator<Item = (usize, usize)> + 'a {
+    let k = columns.len();
+    let mut start = 0;
+    std::iter::from_fn(move || {
+        if start >= k {
+            return None;
+        }
+        let g = groups[columns[start].contact];
+        let mut end = start + 1;
+        while end < k && groups[columns[end].contact] == g {
+            end += 1;
+        }
+        let range = (start, end);
+        start = end;
+        Some(range)
+    })
+}
+
+/// `x <- L^{-1} x` on the block `[s, e)` of the blockwise factor `l` (k x k row major).
+#[inline]
+fn forward(l: &[f64], k: usize, s: usize, e: usize, x: &mut [f64]) {
+    for i in s..e {
+        let v = x[i] - dot(&l[i * k + s..i * k + i], &x[s..i]);
+        x[i] = v / l[i * k + i];
+    }
+}
+
+/// `x <- L^{-T} x` on the block `[s, e)`.
+#[inline]
+fn backward(l: &[f64], k: usize, s: usize, e: usize, x: &mut [f64]) {
+    for i in (s..e).rev() {
+        let xi = x[i] / l[i * k + i];
+        x[i] = xi;
+        for j in s..i {
+            x[j] -= l[i * k + j] * xi;
+        }
+    }
+}
+
+/// Minimises `1/2 y^T (P^T H P + C) y - (P^T q)^T y` subject to `A P y = b` (`columns` in
+/// group order, see [`Problem::contacts_by_group`]); returns `f = P y` and `X = A P`, or `None`
+/// when `A P` is rank deficient or the reduced Hessian is not positive definite.
+///
+/// The range-space method on the block structure: `K = P^T H P + C` is block diagonal over the
+/// contact groups, so it is factored block by block (`K = L L^T`), then `W = L^{-1} X^T`, the
+/// 6 x 6 Schur complement `S = W^T W`, the multiplier `S lambda = b - X K^{-1} g` and
+/// `y = K^{-1} (g + X^T lambda)`, with one step of refinement on the balance. The directions
+/// that only the tiny Tikhonov term sees (two contacts of one body squeezing each other) are
+/// nearly singular in `K` but carry no wrench (`X s = 0`) and no torque, so neither the balance
+/// nor the torques inherit `K`'s conditioning; the refinement takes up the rest of the
+/// cancellation that makes the closed form ([`super::closed_form`]) use the null-space method,
+/// and every accepted answer has its balance checked below
+/// [`super::EQUILIBRIUM_TOLERANCE`] (the tests compare this solve with a dense one of the KKT
+/// system). Half the instructions of the null-space method with a Householder QR of `(A P)^T`
+/// that it replaces (24 k against 50 k a solve by callgrind on a Table 1 row), which updated
+/// the whole reduced Hessian on both sides.
 pub(super) fn solve_reduced(
     problem: &mut Problem,
     columns: &[Column],
@@ -221,172 +402,373 @@ pub(super) fn solve_reduced(
     if k < BASE_DOF || k > m {
         return None;
     }
-    let work = &mut problem.work;
+    let ReducedWork {
+        hessian: k_buffer,
+        w: w_buffer,
+        x: x_buffer,
+        y: y_buffer,
+        t: t_buffer,
+        ..
+    } = &mut problem.work;
     let hessian = &problem.hessian;
-    // T = H P (m x k, column major: column b is H's three rows of its contact, H symmetric,
-    // combined by u_b), then Hr = P^T T + C (k x k, symmetric), its lower triangle only: the
-    // only part the two-sided update below and the trailing Cholesky factor read.
-    let t = &mut work.t[..m * k];
-    for (t_col, col) in t.chunks_exact_mut(m).zip(columns) {
+    let groups = &problem.groups;
+    let kk = &mut k_buffer[..k * k];
+    // K's diagonal blocks (lower triangle), factored in place.
+    // A free contact's columns are the world axes: their entries of K are H's own.
+    let axis = |u: &Vector3<f64>| -> Option<usize> {
+        match (u.x, u.y, u.z) {
+            (1.0, 0.0, 0.0) => Some(0),
+            (0.0, 1.0, 0.0) => Some(1),
+            (0.0, 0.0, 1.0) => Some(2),
+            _ => None,
+        }
+    };
+    for (s, e) in group_ranges(groups, columns) {
+        for a in s..e {
+            let ca = columns[a];
+            let c3 = 3 * ca.contact;
+            let rows = [
+                &hessian[c3 * m..(c3 + 1) * m],
+                &hessian[(c3 + 1) * m..(c3 + 2) * m],
+                &hessian[(c3 + 2) * m..(c3 + 3) * m],
+            ];
+            let axis_a = axis(&ca.u);
+            for b in s..=a {
+                let cb = columns[b];
+                let d3 = 3 * cb.contact;
+                let along =
+                    |row: &[f64]| row[d3] * cb.u.x + row[d3 + 1] * cb.u.y + row[d3 + 2] * cb.u.z;
+                kk[a * k + b] = match (axis_a, axis(&cb.u)) {
+                    (Some(la), Some(lb)) => rows[la][d3 + lb],
+                    (Some(la), None) => along(rows[la]),
+                    (None, Some(lb)) => {
+                        ca.u.x * rows[0][d3 + lb]
+                            + ca.u.y * rows[1][d3 + lb]
+                            + ca.u.z * rows[2][d3 + lb]
+                    }
+                    (None, None) => {
+                        ca.u.x * along(rows[0]) + ca.u.y * along(rows[1]) + ca.u.z * along(rows[2])
+                    }
+                };
+            }
+            kk[a * k + a] += ca.curvature;
+        }
+        for j in s..e {
+            let d = kk[j * k + j] - dot(&kk[j * k + s..j * k + j], &kk[j * k + s..j * k + j]);
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let d = d.sqrt();
+            kk[j * k + j] = d;
+            for i in (j + 1)..e {
+                let (upper, lower) = kk.split_at_mut(i * k);
+                let v = lower[j] - dot(&lower[s..j], &upper[j * k + s..j * k + j]);
+                lower[j] = v / d;
+            }
+        }
+    }
+    let kk = &k_buffer[..k * k];
+    // X^T = (A P)^T (k rows of 6), and W = L^{-1} X^T.
+    let x = &mut x_buffer[..k];
+    let mut scale = 0.0f64;
+    for (xj, col) in x.iter_mut().zip(columns) {
         let c3 = 3 * col.contact;
-        let (h0, h1, h2) = (
-            &hessian[c3 * m..(c3 + 1) * m],
-            &hessian[(c3 + 1) * m..(c3 + 2) * m],
-            &hessian[(c3 + 2) * m..(c3 + 3) * m],
-        );
-        let u = col.u;
-        for (((ti, a), b), c) in t_col.iter_mut().zip(h0).zip(h1).zip(h2) {
-            *ti = a * u.x + b * u.y + c * u.z;
+        for (i, xji) in xj.iter_mut().enumerate() {
+            let row = &problem.balance[i * m + c3..i * m + c3 + 3];
+            *xji = row[0] * col.u.x + row[1] * col.u.y + row[2] * col.u.z;
+            scale = scale.max(xji.abs());
         }
     }
-    let hr = &mut work.hessian[..k * k];
-    for (a, ca) in columns.iter().enumerate() {
-        let c3 = 3 * ca.contact;
-        for b in 0..=a {
-            let tb = &t[b * m + c3..b * m + c3 + 3];
-            let v = ca.u.x * tb[0] + ca.u.y * tb[1] + ca.u.z * tb[2];
-            hr[a * k + b] = v;
-        }
-        hr[a * k + a] += ca.curvature;
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
     }
-    let y = &mut work.y[..k];
+    let w = &mut w_buffer[..k];
+    let mut schur = [[0.0; BASE_DOF]; BASE_DOF];
+    for (s, e) in group_ranges(groups, columns) {
+        for i in s..e {
+            let mut v = x[i];
+            let row = &kk[i * k..i * k + i];
+            for j in s..i {
+                let (lij, wj) = (row[j], &w[j]);
+                for r in 0..BASE_DOF {
+                    v[r] -= lij * wj[r];
+                }
+            }
+            let d = 1.0 / kk[i * k + i];
+            for vr in v.iter_mut() {
+                *vr *= d;
+            }
+            w[i] = v;
+            outer_add(&mut schur, &v, &v, 1.0);
+        }
+    }
+    // S = W^T W (6 x 6), factored.
+    let diagonal: [f64; BASE_DOF] = std::array::from_fn(|i| schur[i][i]);
+    let largest = diagonal.iter().fold(0.0f64, |a, b| a.max(*b));
+    if !cholesky_6(&mut schur) {
+        return None;
+    }
+    // A pivot far below its diagonal: the balance rows are (nearly) dependent on this basis.
+    for i in 0..BASE_DOF {
+        if schur[i][i] * schur[i][i] <= 1e-24 * diagonal[i].max(1e-300 * largest) {
+            return None;
+        }
+    }
+    // z = L^{-1} g, lambda = S^{-1} (b - W^T z), y = L^{-T} (z + W lambda).
+    let y = &mut y_buffer[..k];
     for (yj, col) in y.iter_mut().zip(columns) {
         let c3 = 3 * col.contact;
         *yj = col.u.x * problem.linear[c3]
             + col.u.y * problem.linear[c3 + 1]
             + col.u.z * problem.linear[c3 + 2];
     }
-    // X = (A P)^T, k x 6, column major.
-    let x = &mut work.x[..BASE_DOF * k];
-    let mut scale = 0.0f64;
-    for (i, x_col) in x.chunks_exact_mut(k).enumerate() {
-        let row = &problem.balance[i * m..(i + 1) * m];
-        for (xj, col) in x_col.iter_mut().zip(columns) {
-            let c3 = 3 * col.contact;
-            *xj = row[c3] * col.u.x + row[c3 + 1] * col.u.y + row[c3 + 2] * col.u.z;
-            scale = scale.max(xj.abs());
+    for (s, e) in group_ranges(groups, columns) {
+        forward(kk, k, s, e, y);
+    }
+    let mut lambda = problem.rhs;
+    for (wj, yj) in w.iter().zip(y.iter()) {
+        for i in 0..BASE_DOF {
+            lambda[i] -= wj[i] * yj;
         }
     }
-    if !(scale > 0.0 && scale.is_finite()) {
-        return None;
+    solve_6(&schur, &mut lambda);
+    for (yj, wj) in y.iter_mut().zip(w.iter()) {
+        *yj += dot_6(wj, &lambda);
     }
-    // Householder QR of X.
-    let mut reduced = Reduced {
-        k,
-        reflectors: vec![0.0; BASE_DOF * k],
-        betas: [0.0; BASE_DOF],
-        r: [[0.0; BASE_DOF]; BASE_DOF],
-    };
-    for j in 0..BASE_DOF {
-        let (done, rest) = x.split_at_mut((j + 1) * k);
-        let xj = &mut done[j * k..];
-        let norm = dot(&xj[j..], &xj[j..]).sqrt();
-        if norm <= 1e-12 * scale {
-            return None;
-        }
-        let alpha = if xj[j] > 0.0 { -norm } else { norm };
-        let v = &mut reduced.reflectors[j * k..(j + 1) * k];
-        v[j] = xj[j] - alpha;
-        v[(j + 1)..].copy_from_slice(&xj[(j + 1)..]);
-        let vv = dot(&v[j..], &v[j..]);
-        let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
-        reduced.betas[j] = beta;
-        reflect(v, beta, j, xj);
-        for col in rest.chunks_exact_mut(k) {
-            reflect(v, beta, j, col);
-        }
-        for (i, row) in reduced.r.iter_mut().enumerate().take(j + 1) {
-            row[j] = xj[i];
+    for (s, e) in group_ranges(groups, columns) {
+        backward(kk, k, s, e, y);
+    }
+    // One step of refinement on the balance: y += K^{-1} X^T S^{-1} (b - X y).
+    let mut residual = problem.rhs;
+    for (xj, yj) in x.iter().zip(y.iter()) {
+        for i in 0..BASE_DOF {
+            residual[i] -= xj[i] * yj;
         }
     }
-    // M = Q^T Hr Q, two-sided, one reflector at a time (M stays symmetric), on the lower
-    // triangle only, the only part read afterwards:
-    // p = beta M v; w = p - (beta/2)(v.p) v; M -= v w^T + w v^T.
-    let p = &mut work.p[..k];
-    for j in 0..BASE_DOF {
-        let v = &reduced.reflectors[j * k..(j + 1) * k];
-        let beta = reduced.betas[j];
-        // p = M v from the lower triangle: row i (i >= j, else v_i = 0 and the row's lower
-        // part meets only zeros of v) gives p_i its columns j..=i and, through symmetry,
-        // gives every p_c (c < i) the term M_ic v_i.
-        p.fill(0.0);
-        for i in j..k {
-            let row = &hr[i * k..i * k + i + 1];
-            let vi = v[i];
-            let s = dot(&row[j..], &v[j..=i]);
-            axpy(vi, &row[..i], &mut p[..i]);
-            p[i] += s;
-        }
-        for pi in p.iter_mut() {
-            *pi *= beta;
-        }
-        let half = 0.5 * beta * dot(&v[j..], &p[j..]);
-        axpy(-half, &v[j..], &mut p[j..]);
-        // Rows above j lose nothing on their lower part (v is zero there).
-        for i in j..k {
-            let row = &mut hr[i * k..i * k + i + 1];
-            axpy(-v[i], &p[..=i], row);
-            axpy(-p[i], &v[j..=i], &mut row[j..]);
-        }
+    solve_6(&schur, &mut residual);
+    for (l, r) in lambda.iter_mut().zip(&residual) {
+        *l += r;
     }
-    reduced.apply_qt(y);
-    // u = R^{-T} b (R^T lower triangular) into y[..6].
-    let mut u = [0.0; BASE_DOF];
-    for i in 0..BASE_DOF {
-        let mut s = problem.rhs[i];
-        for l in 0..i {
-            s -= reduced.r[l][i] * u[l];
-        }
-        u[i] = s / reduced.r[i][i];
+    let t = &mut t_buffer[..k];
+    for (tj, wj) in t.iter_mut().zip(w.iter()) {
+        *tj = dot_6(wj, &residual);
     }
-    // M22 w = qt2 - M21 u, Cholesky in place on the trailing block.
-    let n2 = k - BASE_DOF;
-    let (y1, rhs2) = y.split_at_mut(BASE_DOF);
-    for (i, ri) in rhs2.iter_mut().enumerate() {
-        let row = &hr[(BASE_DOF + i) * k..(BASE_DOF + i) * k + BASE_DOF];
-        *ri -= dot(row, &u);
+    for (s, e) in group_ranges(groups, columns) {
+        backward(kk, k, s, e, t);
     }
-    y1.copy_from_slice(&u);
-    // The trailing block's lower triangle (the factorisation reads no other part).
-    let l2 = &mut work.factor[..n2 * n2];
-    for i in 0..n2 {
-        let row = &hr[(BASE_DOF + i) * k + BASE_DOF..(BASE_DOF + i) * k + BASE_DOF + i + 1];
-        l2[i * n2..i * n2 + i + 1].copy_from_slice(row);
+    for (yj, tj) in y.iter_mut().zip(t.iter()) {
+        *yj += tj;
     }
-    for j in 0..n2 {
-        let row_j = &mut l2[j * n2..(j + 1) * n2];
-        let d = row_j[j] - dot(&row_j[..j], &row_j[..j]);
-        if !(d > 0.0 && d.is_finite()) {
-            return None;
-        }
-        let d = d.sqrt();
-        row_j[j] = d;
-        for i in (j + 1)..n2 {
-            let (upper, lower) = l2.split_at_mut(i * n2);
-            let lj = &upper[j * n2..j * n2 + j];
-            let li = &mut lower[..n2];
-            let s = li[j] - dot(&li[..j], lj);
-            li[j] = s / d;
-        }
-    }
-    for i in 0..n2 {
-        let row = &l2[i * n2..i * n2 + i];
-        let s = rhs2[i] - dot(row, &rhs2[..i]);
-        rhs2[i] = s / l2[i * n2 + i];
-    }
-    for i in (0..n2).rev() {
-        let mut s = rhs2[i];
-        for l in (i + 1)..n2 {
-            s -= l2[l * n2 + i] * rhs2[l];
-        }
-        rhs2[i] = s / l2[i * n2 + i];
-    }
-    reduced.apply_q(y);
     let mut f = vec![0.0; m];
     for (col, yj) in columns.iter().zip(y.iter()) {
         for l in 0..3 {
             f[3 * col.contact + l] += yj * col.u[l];
         }
     }
-    f.iter().all(|v| v.is_finite()).then_some((f, reduced))
+    f.iter()
+        .all(|v| v.is_finite())
+        .then_some((f, Reduced { k, lambda }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::nao;
+    use nalgebra::{DMatrix, DVector, Point3, Unit};
+
+    /// A deterministic uniform generator on [-1, 1).
+    fn generator(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// Eight contacts on three limbs with the Nao's motor rows: the legs share one row (the
+    /// folded hip yaw-pitch), the arms none. Each contact's columns are nonzero on its limb's
+    /// rows only; contacts 2-3 (and 6-7) sit on one rigid body, so their squeeze is free for the
+    /// objective, as on the Nao's forearms.
+    fn problem(seed: u64, eps: f64) -> (Problem, StaticsScratch, DMatrix<f64>) {
+        let model = nao::nao();
+        let n = 8;
+        let m = 3 * n;
+        let nq = model.nq();
+        let mut uniform = generator(seed);
+        let mut scratch = StaticsScratch::new(&model, n);
+        let rows = |c: usize| match c {
+            0 | 1 => 2..8,
+            4 | 5 => 2..14,
+            2 | 3 => 14..19,
+            _ => 20..25,
+        };
+        let mut b = DMatrix::zeros(nq, m);
+        for c in 0..n {
+            for k in 3 * c..3 * c + 3 {
+                for r in rows(c) {
+                    // The right leg's columns skip the left leg's own rows (2 is shared).
+                    if (4..6).contains(&c) && (3..8).contains(&r) {
+                        continue;
+                    }
+                    b[(r, k)] = uniform();
+                }
+            }
+        }
+        // Contacts 3 and 7 are 2 and 6 moved along x on the same body: their x columns differ
+        // from their partners' by nothing, so pushing one and pulling the other costs no torque.
+        for (a, c) in [(2, 3), (6, 7)] {
+            let column = b.column(3 * a).clone_owned();
+            b.set_column(3 * c, &column);
+        }
+        scratch.weighted_map.copy_from(&b);
+        for j in 0..nq {
+            scratch.weighted_gravity[j] = uniform();
+        }
+        for i in 0..BASE_DOF {
+            scratch.gravity[i] = 10.0 * uniform();
+            for k in 0..m {
+                scratch.balance[(i, k)] = uniform();
+            }
+        }
+        // The squeeze carries no wrench either: the balance columns agree like the maps'.
+        for (a, c) in [(2, 3), (6, 7)] {
+            let column = scratch.balance.column(3 * a).clone_owned();
+            scratch.balance.set_column(3 * c, &column);
+        }
+        scratch.regularization = eps;
+        let contacts: Vec<Contact> = (0..n)
+            .map(|c| Contact {
+                name: format!("c{c}"),
+                body: 0,
+                point: Point3::origin(),
+                normal: Unit::new_normalize(Vector3::z()),
+            })
+            .collect();
+        let mut problem = Problem::default();
+        problem.fill(&contacts, 0.7, &scratch);
+        (problem, scratch, b)
+    }
+
+    /// The groups are the limbs (the legs together through their shared row), and `H` is
+    /// `B^T B + eps I` within them and exactly zero between them.
+    #[test]
+    fn the_hessian_is_block_diagonal_over_the_limbs() {
+        let eps = 1e-6;
+        let (problem, _, b) = problem(7, eps);
+        assert_eq!(problem.group_count, 3);
+        assert_eq!(problem.groups, [0, 0, 1, 1, 0, 0, 2, 2]);
+        let dense = b.transpose() * &b + eps * DMatrix::identity(24, 24);
+        let m = problem.m;
+        for i in 0..m {
+            for j in 0..m {
+                let h = problem.hessian[i * m + j];
+                if problem.groups[i / 3] == problem.groups[j / 3] {
+                    assert!((h - dense[(i, j)]).abs() <= 1e-14 * (1.0 + dense[(i, j)].abs()));
+                } else {
+                    assert_eq!(h.to_bits(), 0.0f64.to_bits());
+                    assert!(dense[(i, j)].abs() < 1e-15);
+                }
+            }
+        }
+    }
+
+    /// The range-space solve meets the optimality conditions of the reduced problem
+    /// (`K y - P^T q = (A P)^T lambda`, `A P y = b`) and agrees with a dense solve of its KKT
+    /// system, for free and sliding contacts (with the cone's curvature), a dropped one, and a
+    /// Tikhonov weight from moderate down to the default's 1e-10 (the squeeze nearly singular).
+    #[test]
+    fn the_range_space_solve_meets_the_kkt_conditions() {
+        for (seed, eps) in [(1, 1e-4), (2, 1e-8), (3, 1e-10), (4, 1e-10), (5, 1e-12)] {
+            let (mut problem, _, bmap) = problem(seed, eps);
+            let mut uniform = generator(100 + seed);
+            let mut columns = Vec::new();
+            for c in problem.contacts_by_group().collect::<Vec<_>>() {
+                match c % 4 {
+                    // Free.
+                    0 | 3 => {
+                        for u in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                            columns.push(Column {
+                                contact: c,
+                                u,
+                                curvature: 0.0,
+                            });
+                        }
+                    }
+                    // Sliding, with the tangent-plane column on every other contact.
+                    1 => {
+                        let angle = 3.0 * uniform();
+                        let d = Vector3::new(angle.cos(), angle.sin(), 0.0);
+                        let n = Vector3::z();
+                        columns.push(Column {
+                            contact: c,
+                            u: (n + 0.7 * d).normalize(),
+                            curvature: 0.0,
+                        });
+                        if c % 2 == 1 {
+                            columns.push(Column {
+                                contact: c,
+                                u: n.cross(&d),
+                                curvature: 0.5 * (1.0 + uniform()),
+                            });
+                        }
+                    }
+                    // Dropped.
+                    _ => {}
+                }
+            }
+            let k = columns.len();
+            let m = problem.m;
+            let (f, reduced) = solve_reduced(&mut problem, &columns).expect("solvable");
+            // Dense reference: P (m x k), K, X, g.
+            let mut p = DMatrix::zeros(m, k);
+            for (j, col) in columns.iter().enumerate() {
+                for l in 0..3 {
+                    p[(3 * col.contact + l, j)] = col.u[l];
+                }
+            }
+            let h = DMatrix::from_row_slice(m, m, &problem.hessian);
+            let mut kk = p.transpose() * &h * &p;
+            for (j, col) in columns.iter().enumerate() {
+                kk[(j, j)] += col.curvature;
+            }
+            let a = DMatrix::from_row_slice(BASE_DOF, m, &problem.balance);
+            let x = &a * &p;
+            let g = p.transpose() * DVector::from_column_slice(&problem.linear);
+            let b = DVector::from_column_slice(&problem.rhs);
+            let y = p.transpose() * DVector::from_column_slice(&f);
+            let lambda = DVector::from_column_slice(&reduced.lambda);
+            let balance = (&x * &y - &b).norm();
+            assert!(
+                balance <= 1e-12 * b.norm(),
+                "seed {seed}: balance residual {balance:e}"
+            );
+            let stationarity = (&kk * &y - &g - x.transpose() * &lambda).norm();
+            let scale = g.norm() + (x.transpose() * &lambda).norm();
+            assert!(
+                stationarity <= 1e-9 * scale,
+                "seed {seed}, eps {eps:e}: stationarity residual {stationarity:e} of {scale:e}"
+            );
+            // The dense KKT system, solved by LU: the same weighted torques (B P y), whatever
+            // the nearly free squeeze does.
+            let mut kkt = DMatrix::zeros(k + BASE_DOF, k + BASE_DOF);
+            kkt.view_mut((0, 0), (k, k)).copy_from(&kk);
+            kkt.view_mut((0, k), (k, BASE_DOF))
+                .copy_from(&(-x.transpose()));
+            kkt.view_mut((k, 0), (BASE_DOF, k)).copy_from(&x);
+            let mut rhs = DVector::zeros(k + BASE_DOF);
+            rhs.rows_mut(0, k).copy_from(&g);
+            rhs.rows_mut(k, BASE_DOF).copy_from(&b);
+            let reference = kkt.lu().solve(&rhs).expect("regular KKT system");
+            let y_ref = reference.rows(0, k).clone_owned();
+            let torques = &bmap * (&p * &y);
+            let torques_ref = &bmap * (&p * &y_ref);
+            let difference = (&torques - &torques_ref).norm();
+            assert!(
+                difference <= 1e-8 * (1.0 + torques_ref.norm()),
+                "seed {seed}, eps {eps:e}: torques differ by {difference:e}"
+            );
+        }
+    }
 }

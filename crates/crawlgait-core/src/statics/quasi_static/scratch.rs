@@ -21,6 +21,8 @@ pub struct StaticsScratch {
     pub(crate) balance: DMatrix<f64>,
     /// `J_q^T`, nq x 3n: joint torques produced by the contact forces.
     pub(crate) joint_map: DMatrix<f64>,
+    /// The square roots of the joint weights (nq), refilled by each assembly.
+    pub(crate) sqrt_weights: Vec<f64>,
     /// `B = sqrt(W) F J_q^T`, nq x 3n (F folds mimic followers onto leaders).
     pub(crate) weighted_map: DMatrix<f64>,
     /// `c = sqrt(W) F g_q`, nq.
@@ -48,6 +50,8 @@ pub struct StaticsScratch {
     pub(crate) certificate_tolerance: f64,
     /// The working-set method's problem buffers (filled per pose).
     pub(crate) problem: Problem,
+    /// The working set of the current run of [`super::sliding`], in buffers kept across poses.
+    pub(crate) working_set: super::sliding::WarmStart,
 }
 
 impl StaticsScratch {
@@ -63,6 +67,7 @@ impl StaticsScratch {
             balance: DMatrix::zeros(BASE_DOF, m),
             joint_map: DMatrix::zeros(nq, m),
             weighted_map: DMatrix::zeros(nq, m),
+            sqrt_weights: Vec::with_capacity(nq),
             weighted_gravity: DVector::zeros(nq),
             hessian: DMatrix::zeros(m, m),
             h_inv_balance_t: DMatrix::zeros(m, BASE_DOF),
@@ -75,6 +80,7 @@ impl StaticsScratch {
             torques: DVector::zeros(nq),
             certificate_tolerance: super::sliding::CERTIFICATE_TOLERANCE_RELATIVE,
             problem: Problem::default(),
+            working_set: super::sliding::WarmStart::new(),
         }
     }
 

@@ -20,18 +20,27 @@
 //!   `u1 = (n + mu d) / |n + mu d|` and `u2 = n x d`).
 //!
 //! For a fixed working set the problem is an equality-constrained least-squares problem in the
-//! `k` remaining unknowns `y` (`f = P y`, `P` orthonormal and block diagonal), solved by the
-//! null-space method with a Householder QR of `(A P)^T`, which keeps the balance exact however
-//! ill conditioned `P^T H P` is. The constraint `||f_t|| <= mu f_n` is curved, so the slip
-//! directions are updated by Newton's method on the Lagrangian: after each solve
-//! `d <- f_t / ||f_t||`, and the reduced Hessian carries the constraint's curvature
-//! `gamma / ||f_t||` along `u2` (`gamma >= 0` its multiplier), which makes the convergence
-//! quadratic. States change as in a primal active-set method: a free or sliding contact that
+//! `k` remaining unknowns `y` (`f = P y`, `P` orthonormal and block diagonal), solved in
+//! `reduced` by the range-space method on the block structure of `H` (a contact's force moves
+//! only its own limb's motors), with one step of refinement on the balance. The constraint
+//! `||f_t|| <= mu f_n` is curved, so the slip directions are found by Newton's method on the
+//! Lagrangian (sequential quadratic programming): each step solves the *tangent-plane* problem,
+//! a sliding contact restricted to the plane `(mu n - d) . f_c = 0` with the cone's curvature
+//! `gamma / ||f_t||` along `u2` in the reduced Hessian (`gamma >= 0` the plane's multiplier), and
+//! reads the next `d = f_t / ||f_t||`, slip size and `gamma` off that answer alone; one small
+//! solve per step, quadratic convergence. When the steps have converged (a rotation below
+//! 3e-6 rad) or stop converging, one solve *on the cones* (each sliding contact on its ray
+//! `n + mu d`) gives the feasible iterate, which must lower the objective (else a backtracking
+//! search along the first step's rotation) and is then certified. Along a grid row the first
+//! Newton step starts from the neighbour's directions, slip sizes and multipliers, each
+//! extrapolated linearly from the two poses before, so a pose whose working set is unchanged
+//! costs a few tangent-plane solves and one solve on the cones (3.1 solves a pose over Table 1,
+//! 4.1 before the steps skipped their solves on the cones and started from the neighbour's
+//! multipliers). States change as in a primal active-set method: a free or sliding contact that
 //! pulls is dropped; a free contact outside its cone starts sliding; when the primal state is
 //! settled, a sliding contact with `gamma < 0` is freed and a dropped contact whose multiplier is
 //! outside the dual cone is added back. Iterations are capped; an uncertified run falls back to
 //! Clarabel, so the heuristic parts can cost time, never correctness.
-//!
 //!
 //! The certificate is in the private module `certificate`, the small solve in `reduced`.
 
@@ -39,7 +48,7 @@ use nalgebra::Vector3;
 
 pub use super::certificate::CERTIFICATE_TOLERANCE_RELATIVE;
 use super::certificate::certificate;
-use super::reduced::{Column, Problem, Reduced, solve_reduced};
+use super::reduced::{self, Column, Problem, Reduced, solve_reduced};
 use super::{Contact, EQUILIBRIUM_TOLERANCE, StaticsScratch};
 
 /// Largest number of reduced solves in one working-set run.
@@ -66,21 +75,21 @@ fn force(f: &[f64], c: usize) -> Vector3<f64> {
 /// returns the number of reduced solves; `None` (and `scratch.forces` untouched) otherwise.
 /// `tolerance` is the cone tolerance in N.
 ///
-/// Each iterate is feasible for its working set: sliding contacts sit exactly on their cone
-/// (the ray `n + mu d`). A Newton step on the slip directions (the tangent-plane problem with
-/// the cone's curvature) proposes new directions; a backtracking search on the rotation keeps
-/// the objective decreasing.
+/// Each accepted iterate is feasible for its working set: sliding contacts sit exactly on their
+/// cone (the ray `n + mu d`). Newton steps on the slip directions (the tangent-plane problem with
+/// the cone's curvature) propose new directions; the objective must decrease, else a
+/// backtracking search on the first step's rotation.
 ///
-/// With `start` holding a working set (of `contacts.len()` contacts), the run starts from it
-/// instead of the closed-form forces (which then need not be computed). `record`, if given,
-/// receives the final working set of a certified run and is cleared by a failed one. `solves`
-/// counts the reduced solves (certified or not).
+/// With `start` and `record` holding a working set (of `contacts.len()` contacts), the run
+/// starts from it instead of the closed-form forces (which then need not be computed).
+/// `record`, if given, receives the final working set of a certified run and is cleared by a
+/// failed one. `solves` counts the reduced solves (certified or not).
 pub(crate) fn solve_working_set(
     contacts: &[Contact],
     mu: f64,
     tolerance: f64,
     scratch: &mut StaticsScratch,
-    start: Option<&WarmStart>,
+    start: bool,
     record: Option<&mut WarmStart>,
     solves: &mut usize,
 ) -> Option<usize> {
@@ -90,10 +99,11 @@ pub(crate) fn solve_working_set(
     }
     let mut problem = std::mem::take(&mut scratch.problem);
     problem.fill(contacts, mu, scratch);
-    let mut set = WarmStart::new();
-    match start.filter(|w| w.fits(n)) {
+    // The run's own working set, in buffers kept across poses.
+    let mut set = std::mem::take(&mut scratch.working_set);
+    match record.as_deref().filter(|w| start && w.fits(n)) {
         Some(warm) => {
-            set.clone_from(warm);
+            set.assign(warm);
             set.extrapolate();
         }
         None => {
@@ -125,11 +135,12 @@ pub(crate) fn solve_working_set(
     *solves += run_solves;
     if let Some(record) = record {
         match outcome {
-            Some(_) => record.advance(set),
+            Some(_) => record.advance(&set),
             None => record.clear(),
         }
     }
     scratch.problem = problem;
+    scratch.working_set = set;
     outcome
 }
 
@@ -144,9 +155,17 @@ pub struct WarmStart {
     states: Vec<State>,
     directions: Vec<Vector3<f64>>,
     slip: Vec<f64>,
+    /// Each contact's cone multiplier `gamma` (N m per N, zero unless sliding) at the certified
+    /// answer, or empty when unknown (a start read off forces, or the closed form's): with it
+    /// the next pose's first step is a Newton step on its slip directions, not a solve at the
+    /// extrapolated ones.
+    gammas: Vec<f64>,
     /// The slip directions of the pose before, when it had the same states (else empty): the
     /// next start extrapolates the directions linearly along the row.
     previous_directions: Vec<Vector3<f64>>,
+    /// The slip sizes and multipliers of the pose before, with `previous_directions`.
+    previous_slip: Vec<f64>,
+    previous_gammas: Vec<f64>,
 }
 
 impl WarmStart {
@@ -161,17 +180,40 @@ impl WarmStart {
         self.states.clear();
         self.directions.clear();
         self.slip.clear();
+        self.gammas.clear();
         self.previous_directions.clear();
+        self.previous_slip.clear();
+        self.previous_gammas.clear();
     }
 
     /// This pose's certified working set replaces the held one, which becomes the history for
-    /// the extrapolation if the states agree.
-    fn advance(&mut self, mut next: WarmStart) {
-        next.previous_directions.clear();
+    /// the extrapolation if the states agree (in the held buffers: no allocation once sized).
+    fn advance(&mut self, next: &WarmStart) {
         if self.fits(next.states.len()) && self.states == next.states {
-            std::mem::swap(&mut next.previous_directions, &mut self.directions);
+            std::mem::swap(&mut self.previous_directions, &mut self.directions);
+            std::mem::swap(&mut self.previous_slip, &mut self.slip);
+            std::mem::swap(&mut self.previous_gammas, &mut self.gammas);
+        } else {
+            self.previous_directions.clear();
+            self.previous_slip.clear();
+            self.previous_gammas.clear();
         }
-        *self = next;
+        self.states.clone_from(&next.states);
+        self.directions.clone_from(&next.directions);
+        self.slip.clone_from(&next.slip);
+        self.gammas.clone_from(&next.gammas);
+    }
+
+    /// A copy of `other` in this one's buffers.
+    fn assign(&mut self, other: &WarmStart) {
+        self.states.clone_from(&other.states);
+        self.directions.clone_from(&other.directions);
+        self.slip.clone_from(&other.slip);
+        self.gammas.clone_from(&other.gammas);
+        self.previous_directions
+            .clone_from(&other.previous_directions);
+        self.previous_slip.clone_from(&other.previous_slip);
+        self.previous_gammas.clone_from(&other.previous_gammas);
     }
 
     /// Each sliding contact's direction extrapolated linearly from the last two poses
@@ -189,8 +231,20 @@ impl WarmStart {
             if size > 0.5 && size.is_finite() {
                 self.directions[c] = d / size;
             }
+            if self.previous_slip.len() == self.slip.len() {
+                let s = 2.0 * self.slip[c] - self.previous_slip[c];
+                self.slip[c] = s.max(0.5 * self.slip[c]);
+            }
+            if self.previous_gammas.len() == self.gammas.len()
+                && self.gammas.len() == self.states.len()
+            {
+                let g = 2.0 * self.gammas[c] - self.previous_gammas[c];
+                self.gammas[c] = g.max(0.5 * self.gammas[c]);
+            }
         }
         self.previous_directions.clear();
+        self.previous_slip.clear();
+        self.previous_gammas.clear();
     }
 
     /// The working set of a solution given by its forces (3 per contact, e.g. Clarabel's): a
@@ -229,7 +283,10 @@ impl WarmStart {
         self.directions.resize(n, Vector3::zeros());
         self.slip.clear();
         self.slip.resize(n, 1.0);
+        self.gammas.clear();
         self.previous_directions.clear();
+        self.previous_slip.clear();
+        self.previous_gammas.clear();
     }
 
     /// Whether it holds a working set of `n` contacts.
@@ -254,6 +311,7 @@ fn iterate(
         states,
         directions,
         slip,
+        gammas: warm_gammas,
         ..
     } = set;
     let n = contacts.len();
@@ -261,17 +319,28 @@ fn iterate(
     let hessian_scale = (0..problem.m)
         .map(|i| problem.hessian[i * problem.m + i])
         .fold(0.0f64, f64::max);
+    // A neighbour's multipliers: Newton steps on the slip directions before the first solve
+    // on the cones (the start's directions are only extrapolated).
+    if warm_gammas.len() == n && states.contains(&State::Sliding) {
+        if let Some(step) = newton_directions(
+            problem,
+            states,
+            directions,
+            slip,
+            warm_gammas,
+            hessian_scale,
+            solves,
+        ) {
+            *directions = step.directions;
+            *slip = step.slip;
+        }
+    }
+    warm_gammas.clear();
     let mut current: Option<Iterate> = None;
     while *solves < MAX_WORKING_SET_SOLVES {
         let (f, reduced, columns, objective, rounding) = match current.take() {
             Some(iterate) => iterate,
-            None => {
-                let columns = basis(problem, states, directions, None, slip, hessian_scale);
-                *solves += 1;
-                let (f, reduced) = solve_reduced(problem, &columns)?;
-                let (objective, rounding) = objective_of(problem, &f);
-                (f, reduced, columns, objective, rounding)
-            }
+            None => on_cones(problem, states, directions, slip, hessian_scale, solves)?,
         };
         // Primal step: drop pulling contacts, start sliding those outside their cone.
         let mut changed = false;
@@ -301,6 +370,14 @@ fn iterate(
                 <= scratch.certificate_tolerance * objective.max(1.0).sqrt();
         if certified && primal_feasible(problem, contacts, &f, tolerance, scratch) {
             scratch.forces.as_mut_slice().copy_from_slice(&f);
+            warm_gammas.clear();
+            warm_gammas.extend(readings.iter().zip(states.iter()).map(|(r, s)| {
+                if *s == State::Sliding {
+                    r.gamma.max(0.0)
+                } else {
+                    0.0
+                }
+            }));
             return Some(*solves);
         }
         // Dual step: free the sliding contact whose cone pushes outward most, or add back the
@@ -334,85 +411,250 @@ fn iterate(
         if !states.contains(&State::Sliding) {
             return None;
         }
-        // Newton proposal for the slip directions: the tangent-plane problem with the cone's
-        // curvature gamma / ||f_t||.
+        // Newton's method on the slip directions (the tangent-plane problem with the cone's
+        // curvature gamma / ||f_t||, repeated), then one solve on the cones at its answer.
         let gammas: Vec<f64> = readings.iter().map(|r| r.gamma.max(0.0)).collect();
-        let plane = basis(
+        let step = newton_directions(
             problem,
             states,
             directions,
-            Some(&gammas),
             slip,
+            &gammas,
             hessian_scale,
-        );
-        *solves += 1;
-        let (proposal, _) = solve_reduced(problem, &plane)?;
-        let proposed: Vec<Vector3<f64>> = (0..n)
-            .map(|c| {
-                if states[c] != State::Sliding {
-                    return directions[c];
-                }
-                let fc = force(&proposal, c);
-                let nn = problem.normals[c];
-                let tangential = fc - fc.dot(&nn) * nn;
-                let size = tangential.norm();
-                if size > 0.0 && size.is_finite() {
-                    tangential / size
-                } else {
-                    directions[c]
-                }
-            })
-            .collect();
-        // Backtracking on the rotation: accept the first step that lowers the objective.
-        let mut step = 1.0;
+            solves,
+        )?;
+        // The solve on the cones at the steps' end, else along the first step's rotation from
+        // the whole step down by halves: the first that lowers the objective is the next iterate.
+        let (end, first) = (step.directions, step.first);
+        let mut fraction: Option<f64> = None;
         let mut accepted = false;
-        while step > 1e-3 && *solves < MAX_WORKING_SET_SOLVES {
-            let trial: Vec<Vector3<f64>> = (0..n)
-                .map(|c| {
-                    if states[c] != State::Sliding {
-                        return directions[c];
-                    }
-                    let d = directions[c] + step * (proposed[c] - directions[c]);
-                    let size = d.norm();
-                    if size > 1e-12 {
-                        d / size
-                    } else {
-                        directions[c]
-                    }
-                })
-                .collect();
-            let columns = basis(problem, states, &trial, None, slip, hessian_scale);
-            *solves += 1;
-            if let Some((f_trial, reduced_trial)) = solve_reduced(problem, &columns) {
-                let (objective_trial, rounding_trial) = objective_of(problem, &f_trial);
-                // Lower, or equal to within rounding (then the certificate decides).
-                if objective_trial <= objective + rounding.max(rounding_trial) {
-                    *directions = trial;
-                    for c in 0..n {
-                        if states[c] == State::Sliding {
-                            let fc = force(&f_trial, c);
-                            let nn = problem.normals[c];
-                            slip[c] = (fc - fc.dot(&nn) * nn).norm().max(f64::MIN_POSITIVE);
+        while *solves < MAX_WORKING_SET_SOLVES {
+            let trial: Vec<Vector3<f64>> = match fraction {
+                None => end.clone(),
+                Some(t) => (0..n)
+                    .map(|c| {
+                        if states[c] != State::Sliding {
+                            return directions[c];
                         }
-                    }
-                    current = Some((
-                        f_trial,
-                        reduced_trial,
-                        columns,
-                        objective_trial,
-                        rounding_trial,
-                    ));
-                    accepted = true;
-                    break;
-                }
+                        let d = directions[c] + t * (first[c] - directions[c]);
+                        let size = d.norm();
+                        if size > 1e-12 {
+                            d / size
+                        } else {
+                            directions[c]
+                        }
+                    })
+                    .collect(),
+            };
+            let lower = on_cones_if_lower(
+                problem,
+                states,
+                &trial,
+                slip,
+                hessian_scale,
+                (objective, rounding),
+                solves,
+            );
+            if let Some(iterate) = lower {
+                *directions = trial;
+                current = Some(iterate);
+                accepted = true;
+                break;
             }
-            step *= 0.5;
+            fraction = match fraction {
+                None => Some(1.0),
+                Some(t) if 0.5 * t > 1e-3 => Some(0.5 * t),
+                Some(_) => break,
+            };
         }
         if !accepted {
             return None;
         }
     }
     None
+}
+
+/// The solve on the cones at slip directions `directions` (each sliding contact on its ray):
+/// forces, factorisation, basis, objective and its rounding bound.
+fn on_cones(
+    problem: &mut Problem,
+    states: &[State],
+    directions: &[Vector3<f64>],
+    slip: &[f64],
+    hessian_scale: f64,
+    solves: &mut usize,
+) -> Option<Iterate> {
+    let mut columns = Vec::with_capacity(problem.m);
+    basis(
+        problem,
+        states,
+        directions,
+        None,
+        slip,
+        hessian_scale,
+        &mut columns,
+    );
+    *solves += 1;
+    let (f, reduced) = solve_reduced(problem, &columns)?;
+    let (objective, rounding) = objective_of(problem, &f);
+    Some((f, reduced, columns, objective, rounding))
+}
+
+/// [`on_cones`] at `trial`, accepted when its objective is lower than `current` (objective,
+/// rounding bound), or equal to within rounding (then the certificate decides), with `slip`
+/// then set from its forces; `None` (and `slip` untouched) otherwise.
+fn on_cones_if_lower(
+    problem: &mut Problem,
+    states: &[State],
+    trial: &[Vector3<f64>],
+    slip: &mut [f64],
+    hessian_scale: f64,
+    current: (f64, f64),
+    solves: &mut usize,
+) -> Option<Iterate> {
+    let iterate = on_cones(problem, states, trial, slip, hessian_scale, solves)?;
+    if iterate.3 > current.0 + current.1.max(iterate.4) {
+        return None;
+    }
+    update_slip(problem, states, &iterate.0, slip);
+    Some(iterate)
+}
+
+/// Each sliding contact's slip size `||f_t||` from forces `f`.
+fn update_slip(problem: &Problem, states: &[State], f: &[f64], slip: &mut [f64]) {
+    for (c, state) in states.iter().enumerate() {
+        if *state == State::Sliding {
+            let fc = force(f, c);
+            let nn = problem.normals[c];
+            slip[c] = (fc - fc.dot(&nn) * nn).norm().max(f64::MIN_POSITIVE);
+        }
+    }
+}
+
+/// Largest number of tangent-plane solves in one run of [`newton_directions`].
+const NEWTON_STEPS: usize = 6;
+
+/// [`newton_directions`] stops after a step that turns no slip direction by more than this
+/// (rad): Newton's error after it is about its square.
+const NEWTON_ROTATION_TOLERANCE: f64 = 3e-6;
+
+/// Where [`newton_directions`] ended: the directions and slip sizes, and the directions its
+/// first step proposed (for the backtracking when the end does not lower the objective).
+struct NewtonStep {
+    directions: Vec<Vector3<f64>>,
+    slip: Vec<f64>,
+    first: Vec<Vector3<f64>>,
+}
+
+/// Newton's method on the slip directions of the working set `states` (sequential quadratic
+/// programming): each step solves the tangent-plane problem, every sliding contact restricted
+/// to the plane touching its cone along `n + mu d` with the cone's curvature `gamma / ||f_t||`
+/// along `n x d`, and reads the next directions, slip sizes and multipliers `gamma` off that
+/// answer alone (the plane's multiplier is the cone's). It converges quadratically, one small
+/// solve per step; the answer is not on the cones (second order off them) until the caller's
+/// solve at the directions it returns. `None` when the first solve fails; later failures (or a
+/// sliding contact's force leaving the cone's side, which only a change of state resolves)
+/// end it at the last good step.
+fn newton_directions(
+    problem: &mut Problem,
+    states: &[State],
+    directions: &[Vector3<f64>],
+    slip: &[f64],
+    gammas: &[f64],
+    hessian_scale: f64,
+    solves: &mut usize,
+) -> Option<NewtonStep> {
+    let n = states.len();
+    let m = problem.m;
+    let mu = problem.mu;
+    let mut step = NewtonStep {
+        directions: directions.to_vec(),
+        slip: slip.to_vec(),
+        first: Vec::new(),
+    };
+    let mut gammas = gammas.to_vec();
+    let mut gradient = vec![0.0; m];
+    let mut last_rotation = f64::INFINITY;
+    let mut plane = Vec::with_capacity(m);
+    let (mut next, mut next_slip) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for _ in 0..NEWTON_STEPS {
+        if *solves >= MAX_WORKING_SET_SOLVES {
+            break;
+        }
+        basis(
+            problem,
+            states,
+            &step.directions,
+            Some(&gammas),
+            &step.slip,
+            hessian_scale,
+            &mut plane,
+        );
+        *solves += 1;
+        let Some((f, reduced)) = solve_reduced(problem, &plane) else {
+            break;
+        };
+        next.clone_from(&step.directions);
+        next_slip.clone_from(&step.slip);
+        let mut rotation = 0.0f64;
+        let mut usable = true;
+        for c in 0..n {
+            if states[c] != State::Sliding {
+                continue;
+            }
+            let fc = force(&f, c);
+            let nn = problem.normals[c];
+            let normal = fc.dot(&nn);
+            let tangential = fc - normal * nn;
+            let size = tangential.norm();
+            if !(normal > 0.0 && size > 0.0 && size.is_finite()) {
+                usable = false;
+                break;
+            }
+            next[c] = tangential / size;
+            next_slip[c] = size;
+            rotation = rotation.max((next[c] - step.directions[c]).norm());
+        }
+        if !usable {
+            break;
+        }
+        // The multipliers of this answer: the balance's from the reduced stationarity
+        // `P^T (H f - q) + C y = (A P)^T lambda` (the solve's own), then each plane's (the
+        // cone's gamma).
+        for i in 0..m {
+            gradient[i] =
+                reduced::dot(&problem.hessian[i * m..(i + 1) * m], &f) - problem.linear[i];
+        }
+        let lambda = reduced.lambda;
+        for c in 0..n {
+            if states[c] != State::Sliding {
+                continue;
+            }
+            let nn = problem.normals[c];
+            let ray = mu * nn - step.directions[c];
+            let mut g = Vector3::zeros();
+            for l in 0..3 {
+                let k = 3 * c + l;
+                let pushed: f64 = (0..crate::kinematics::jacobian::BASE_DOF)
+                    .map(|i| problem.balance[i * m + k] * lambda[i])
+                    .sum();
+                g[l] = gradient[k] - pushed;
+            }
+            gammas[c] = (g.dot(&ray) / (1.0 + mu * mu)).max(0.0);
+        }
+        if step.first.is_empty() {
+            step.first.clone_from(&next);
+        }
+        std::mem::swap(&mut step.directions, &mut next);
+        std::mem::swap(&mut step.slip, &mut next_slip);
+        // Converged, or not converging (outside Newton's region: the caller's solve on the
+        // cones and its line search take over).
+        if rotation < NEWTON_ROTATION_TOLERANCE || rotation > 0.5 * last_rotation {
+            break;
+        }
+        last_rotation = rotation;
+    }
+    (!step.first.is_empty()).then_some(step)
 }
 
 /// Sets contact `c`'s state from a force: dropped if it pulls, sliding (with the force's slip
@@ -441,8 +683,9 @@ fn classify(
     };
 }
 
-/// The working-set basis: three world axes per free contact; per sliding one the ray `u1`,
-/// and with `gammas` (the tangent-plane problem) also `u2` with the cone's curvature.
+/// The working-set basis into `columns` (cleared first): three world axes per free contact; per
+/// sliding one the ray `u1`, and with `gammas` (the tangent-plane problem) also `u2` with the
+/// cone's curvature.
 fn basis(
     problem: &Problem,
     states: &[State],
@@ -450,10 +693,11 @@ fn basis(
     gammas: Option<&[f64]>,
     slip: &[f64],
     hessian_scale: f64,
-) -> Vec<Column> {
-    let mut columns = Vec::with_capacity(problem.m);
-    for (c, state) in states.iter().enumerate() {
-        match state {
+    columns: &mut Vec<Column>,
+) {
+    columns.clear();
+    for c in problem.contacts_by_group() {
+        match &states[c] {
             State::Free => {
                 for u in [Vector3::x(), Vector3::y(), Vector3::z()] {
                     columns.push(Column {
@@ -484,7 +728,6 @@ fn basis(
             State::Dropped => {}
         }
     }
-    columns
 }
 
 /// The objective being minimised, `||c - B f||^2 + eps ||f||^2 = ||c||^2 - 2 q.f + f^T H f`
@@ -553,12 +796,12 @@ mod tests {
             directions: vec![at(angle); states.len()],
             slip: vec![1.0; states.len()],
             states,
-            previous_directions: Vec::new(),
+            ..WarmStart::default()
         };
         let sliding = vec![State::Sliding, State::Free];
         let mut warm = WarmStart::new();
-        warm.advance(pose(sliding.clone(), 0.1));
-        warm.advance(pose(sliding.clone(), 0.2));
+        warm.advance(&pose(sliding.clone(), 0.1));
+        warm.advance(&pose(sliding.clone(), 0.2));
         let mut start = warm.clone();
         start.extrapolate();
         let expected = (2.0 * at(0.2) - at(0.1)).normalize();
@@ -566,7 +809,7 @@ mod tests {
         // The free contact keeps its (unused) direction.
         assert_eq!(start.directions[1], at(0.2));
         // A state change in between: no history, the start is the last pose's set.
-        warm.advance(pose(vec![State::Sliding, State::Dropped], 0.3));
+        warm.advance(&pose(vec![State::Sliding, State::Dropped], 0.3));
         let mut start = warm.clone();
         start.extrapolate();
         assert_eq!(start.directions[0], at(0.3));

@@ -217,16 +217,15 @@ fn solve_with(
     // A neighbour's working set: the closed form is not needed if it certifies.
     let start = warm
         .as_deref()
-        .filter(|w| automatic && w.fits(contacts.len()))
-        .cloned();
-    if let Some(start) = &start {
+        .is_some_and(|w| automatic && w.fits(contacts.len()));
+    if start {
         scratch.regularization = regularization_weight(scratch, settings.force_regularization);
         if solve_working_set(
             contacts,
             mu,
             tolerance,
             scratch,
-            Some(start),
+            true,
             warm.as_deref_mut(),
             &mut out.working_set_solves,
         )
@@ -277,7 +276,7 @@ fn solve_with(
             mu,
             tolerance,
             scratch,
-            None,
+            false,
             warm.as_deref_mut(),
             &mut out.working_set_solves,
         )

@@ -38,6 +38,16 @@ struct Header {
     contact_names: Vec<String>,
 }
 
+/// A pose's stored values in file order: torques, angles, then each contact's force.
+fn values(pose: &PoseRecord) -> impl Iterator<Item = f64> + '_ {
+    let forces = pose.contact_forces_n.iter().flatten();
+    pose.torques_nm
+        .iter()
+        .chain(&pose.angles_rad)
+        .chain(forces)
+        .copied()
+}
+
 impl TorqueTable {
     /// The table in the binary form (see the module documentation).
     pub fn to_binary(&self) -> Vec<u8> {
@@ -64,10 +74,28 @@ impl TorqueTable {
         for pose in &self.poses {
             out.push(status_code(pose.status));
         }
-        for pose in &self.poses {
-            let forces = pose.contact_forces_n.iter().flatten();
-            for value in pose.torques_nm.iter().chain(&pose.angles_rad).chain(forces) {
-                out.extend_from_slice(&value.to_le_bytes());
+        // The values, pose by pose in parallel (each pose's block has the same size when the
+        // table is consistent, as `TorqueTable::new` makes it; serially otherwise).
+        let uniform = self.poses.iter().all(|p| {
+            p.torques_nm.len() + p.angles_rad.len() + 3 * p.contact_forces_n.len() == per_pose
+        });
+        if uniform && per_pose > 0 {
+            use rayon::prelude::*;
+            let start = out.len();
+            out.resize(start + 8 * per_pose * self.poses.len(), 0);
+            out[start..]
+                .par_chunks_mut(8 * per_pose)
+                .zip(self.poses.par_iter())
+                .for_each(|(block, pose)| {
+                    for (bytes, value) in block.chunks_exact_mut(8).zip(values(pose)) {
+                        bytes.copy_from_slice(&value.to_le_bytes());
+                    }
+                });
+        } else {
+            for pose in &self.poses {
+                for value in values(pose) {
+                    out.extend_from_slice(&value.to_le_bytes());
+                }
             }
         }
         for pose in &self.poses {
