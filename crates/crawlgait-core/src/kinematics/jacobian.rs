@@ -29,21 +29,44 @@ pub fn point_jacobian_into(
     debug_assert_eq!(out.ncols(), offset + model.nq());
     out.fill(0.0);
     if floating_base {
-        let arm = point.coords - workspace.body_placements[0].translation.vector;
         out.fixed_view_mut::<3, 3>(0, 0)
             .copy_from(&nalgebra::Matrix3::identity());
         out.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&(-arm.cross_matrix()));
+            .copy_from(&base_rotation_block(workspace, point));
     }
+    for_each_joint_column(model, workspace, body, point, |j, column| {
+        out.fixed_view_mut::<3, 1>(0, offset + j).copy_from(&column);
+    });
+}
+
+/// The rotational base block of a point's Jacobian, `-[p - p_root]x` (3 x 3): the point's
+/// velocity per unit of the base's angular velocity.
+pub fn base_rotation_block(workspace: &Workspace, point: &Point3<f64>) -> nalgebra::Matrix3<f64> {
+    let arm = point.coords - workspace.body_placements[0].translation.vector;
+    -arm.cross_matrix()
+}
+
+/// Calls `column(j, J_j)` for every joint `j` that moves `body`, with the point's Jacobian
+/// column (its velocity per unit of joint `j`'s rate; the other joints' columns are zero), in
+/// the order of [`RobotModel::supporting_joints`].
+pub fn for_each_joint_column(
+    model: &RobotModel,
+    workspace: &Workspace,
+    body: usize,
+    point: &Point3<f64>,
+    mut column: impl FnMut(usize, Vector3<f64>),
+) {
     for &j in model.supporting_joints(body) {
         let axis = workspace.joint_axes[j];
-        let column: Vector3<f64> = match model.joints()[j].kind {
-            JointKind::Revolute | JointKind::Continuous => {
-                axis.cross(&(point - workspace.joint_origins[j]))
-            }
-            JointKind::Prismatic => axis,
-        };
-        out.fixed_view_mut::<3, 1>(0, offset + j).copy_from(&column);
+        column(
+            j,
+            match model.joints()[j].kind {
+                JointKind::Revolute | JointKind::Continuous => {
+                    axis.cross(&(point - workspace.joint_origins[j]))
+                }
+                JointKind::Prismatic => axis,
+            },
+        );
     }
 }
 

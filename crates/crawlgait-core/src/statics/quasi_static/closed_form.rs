@@ -22,7 +22,7 @@
 use nalgebra::{DMatrix, Matrix6, Vector6};
 
 use super::{Contact, StaticsScratch};
-use crate::kinematics::jacobian::{BASE_DOF, point_jacobian_into};
+use crate::kinematics::jacobian::{BASE_DOF, base_rotation_block, for_each_joint_column};
 use crate::model::{RobotModel, Workspace};
 use crate::statics::gravity::generalized_gravity_fixed;
 use nalgebra::Vector3;
@@ -61,35 +61,28 @@ pub(crate) fn assemble(
         }
     }
 
+    // The contacts' Jacobians written straight into the balance (6 x m) and joint (nq x m)
+    // maps, column-major: column 3c + k holds row k of contact c's Jacobian, the same numbers as
+    // `point_jacobian_into` (the base block `[I, -[p - p_root]x]`, the moving joints' columns).
     let m = 3 * contacts.len();
-    let (rows, cols) = scratch.jacobian.shape();
+    debug_assert_eq!(scratch.balance.ncols(), m);
+    scratch.joint_map.fill(0.0);
     for (c, contact) in contacts.iter().enumerate() {
-        point_jacobian_into(
-            model,
-            workspace,
-            contact.body,
-            &contact.point,
-            true,
-            &mut scratch.jacobian,
-        );
-        // Column-major slices: the Jacobian is 3 x (6 + nq), the balance 6 x m, the joint map
-        // nq x m.
-        let jacobian = scratch.jacobian.as_slice();
-        debug_assert_eq!((rows, cols), (3, BASE_DOF + nq));
-        for k in 0..3 {
-            let column = 3 * c + k;
-            let balance =
-                &mut scratch.balance.as_mut_slice()[column * BASE_DOF..(column + 1) * BASE_DOF];
-            for (i, b) in balance.iter_mut().enumerate() {
-                *b = jacobian[i * rows + k];
-            }
-            let joints = &mut scratch.joint_map.as_mut_slice()[column * nq..(column + 1) * nq];
-            for (j, v) in joints.iter_mut().enumerate() {
-                *v = jacobian[(BASE_DOF + j) * rows + k];
+        let rotation = base_rotation_block(workspace, &contact.point);
+        let balance = &mut scratch.balance.as_mut_slice()[3 * c * BASE_DOF..(3 * c + 3) * BASE_DOF];
+        for (k, column) in balance.chunks_exact_mut(BASE_DOF).enumerate() {
+            for i in 0..3 {
+                column[i] = if i == k { 1.0 } else { 0.0 };
+                column[3 + i] = rotation[(k, i)];
             }
         }
+        let joints = &mut scratch.joint_map.as_mut_slice()[3 * c * nq..(3 * c + 3) * nq];
+        for_each_joint_column(model, workspace, contact.body, &contact.point, |j, v| {
+            for k in 0..3 {
+                joints[k * nq + j] = v[k];
+            }
+        });
     }
-    debug_assert_eq!(scratch.balance.ncols(), m);
 
     // Weighted, folded maps: columns of a column-major matrix are contiguous slices. The
     // weights' square roots and the mimic followers once, then every column.

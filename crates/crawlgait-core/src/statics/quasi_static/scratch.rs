@@ -13,8 +13,6 @@ use crate::model::RobotModel;
 pub struct StaticsScratch {
     pub(crate) nq: usize,
     pub(crate) n_contacts: usize,
-    /// One contact's Jacobian, 3 x (6 + nq).
-    pub(crate) jacobian: DMatrix<f64>,
     /// Generalized gravity, 6 + nq.
     pub(crate) gravity: DVector<f64>,
     /// `A = J_base^T`, 6 x 3n: `A f` is the net contact force and moment about the base origin.
@@ -62,7 +60,6 @@ impl StaticsScratch {
         Self {
             nq,
             n_contacts,
-            jacobian: DMatrix::zeros(3, BASE_DOF + nq),
             gravity: DVector::zeros(BASE_DOF + nq),
             balance: DMatrix::zeros(BASE_DOF, m),
             joint_map: DMatrix::zeros(nq, m),
