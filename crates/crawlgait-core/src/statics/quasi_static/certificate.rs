@@ -35,6 +35,44 @@ use crate::kinematics::jacobian::BASE_DOF;
 pub const CERTIFICATE_TOLERANCE_RELATIVE: f64 = 5e-7;
 
 impl Problem {
+    /// `H f - q`, the objective's gradient (half of it) at forces `f`, into `out` (m).
+    pub(super) fn gradient_into(&self, f: &[f64], out: &mut [f64]) {
+        let m = self.m;
+        for (i, g) in out.iter_mut().enumerate().take(m) {
+            *g = dot(&self.hessian[i * m..(i + 1) * m], f) - self.linear[i];
+        }
+    }
+
+    /// Contact `c`'s part of `gradient - A^T lambda` (what its cone's multiplier must balance),
+    /// and the size of the terms it came from, for relative tolerances.
+    pub(super) fn contact_dual_gradient(
+        &self,
+        gradient: &[f64],
+        lambda: &[f64; BASE_DOF],
+        c: usize,
+    ) -> (Vector3<f64>, f64) {
+        let m = self.m;
+        let mut g = Vector3::zeros();
+        let mut scale = 0.0f64;
+        for l in 0..3 {
+            let k = 3 * c + l;
+            let pushed: f64 = (0..BASE_DOF)
+                .map(|i| self.balance[i * m + k] * lambda[i])
+                .sum();
+            g[l] = gradient[k] - pushed;
+            scale = scale.max(gradient[k].abs()).max(pushed.abs());
+        }
+        (g, scale)
+    }
+
+    /// The multiplier `gamma` of sliding contact `c`'s plane `(mu n - d) . f_c = 0` from its
+    /// dual gradient `g` ([`Problem::contact_dual_gradient`]); negative: the contact wants
+    /// inside its cone.
+    pub(super) fn cone_multiplier(&self, g: &Vector3<f64>, c: usize, d: &Vector3<f64>) -> f64 {
+        let mu = self.mu;
+        g.dot(&(mu * self.normals[c] - d)) / (1.0 + mu * mu)
+    }
+
     /// `r^T H^{-1} r`, or infinity if `H` is not positive definite: `H` is block diagonal over
     /// the contact groups, so each group's block is factored (once per pose) and solved alone.
     pub(super) fn inverse_quadratic(&mut self, r: &[f64]) -> f64 {
@@ -129,10 +167,7 @@ pub(super) fn certificate(
     let mut gradient = std::mem::take(&mut problem.work.gradient);
     gradient.clear();
     gradient.resize(m, 0.0);
-    for i in 0..m {
-        let row = &problem.hessian[i * m..(i + 1) * m];
-        gradient[i] = dot(row, f) - problem.linear[i];
-    }
+    problem.gradient_into(f, &mut gradient);
     // The balance multiplier of the working set's own optimality conditions (the least-squares
     // multiplier of the reduced gradient, which those conditions make exact).
     debug_assert_eq!(columns.len(), reduced.k);
@@ -143,25 +178,15 @@ pub(super) fn certificate(
     let mut complementarity = 0.0;
     let mut readings = vec![DualReading::default(); states.len()];
     for (c, state) in states.iter().enumerate() {
-        let mut g = Vector3::zeros();
-        let mut scale = 0.0f64;
-        for l in 0..3 {
-            let k = 3 * c + l;
-            let pushed: f64 = (0..BASE_DOF)
-                .map(|i| problem.balance[i * m + k] * lambda[i])
-                .sum();
-            g[l] = gradient[k] - pushed;
-            scale = scale.max(gradient[k].abs()).max(pushed.abs());
-        }
+        let (g, scale) = problem.contact_dual_gradient(&gradient, &lambda, c);
         readings[c].scale = scale;
         let n = problem.normals[c];
         let dual_force = match state {
             State::Free => Vector3::zeros(),
             State::Sliding => {
-                let ray = mu * n - directions[c];
-                let gamma = g.dot(&ray) / (1.0 + mu * mu);
+                let gamma = problem.cone_multiplier(&g, c, &directions[c]);
                 readings[c].gamma = gamma;
-                gamma.max(0.0) * ray
+                gamma.max(0.0) * (mu * n - directions[c])
             }
             State::Dropped => {
                 let (t1, t2) = problem.tangents[c];

@@ -58,6 +58,7 @@ pub mod active_set;
 mod certificate;
 pub mod closed_form;
 pub mod conic;
+mod newton;
 mod reduced;
 pub mod scratch;
 pub mod settings;

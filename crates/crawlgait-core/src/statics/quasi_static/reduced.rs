@@ -414,15 +414,6 @@ pub(super) fn solve_reduced(
     let groups = &problem.groups;
     let kk = &mut k_buffer[..k * k];
     // K's diagonal blocks (lower triangle), factored in place.
-    // A free contact's columns are the world axes: their entries of K are H's own.
-    let axis = |u: &Vector3<f64>| -> Option<usize> {
-        match (u.x, u.y, u.z) {
-            (1.0, 0.0, 0.0) => Some(0),
-            (0.0, 1.0, 0.0) => Some(1),
-            (0.0, 0.0, 1.0) => Some(2),
-            _ => None,
-        }
-    };
     for (s, e) in group_ranges(groups, columns) {
         for a in s..e {
             let ca = columns[a];
@@ -432,24 +423,13 @@ pub(super) fn solve_reduced(
                 &hessian[(c3 + 1) * m..(c3 + 2) * m],
                 &hessian[(c3 + 2) * m..(c3 + 3) * m],
             ];
-            let axis_a = axis(&ca.u);
             for b in s..=a {
                 let cb = columns[b];
                 let d3 = 3 * cb.contact;
                 let along =
                     |row: &[f64]| row[d3] * cb.u.x + row[d3 + 1] * cb.u.y + row[d3 + 2] * cb.u.z;
-                kk[a * k + b] = match (axis_a, axis(&cb.u)) {
-                    (Some(la), Some(lb)) => rows[la][d3 + lb],
-                    (Some(la), None) => along(rows[la]),
-                    (None, Some(lb)) => {
-                        ca.u.x * rows[0][d3 + lb]
-                            + ca.u.y * rows[1][d3 + lb]
-                            + ca.u.z * rows[2][d3 + lb]
-                    }
-                    (None, None) => {
-                        ca.u.x * along(rows[0]) + ca.u.y * along(rows[1]) + ca.u.z * along(rows[2])
-                    }
-                };
+                kk[a * k + b] =
+                    ca.u.x * along(rows[0]) + ca.u.y * along(rows[1]) + ca.u.z * along(rows[2]);
             }
             kk[a * k + a] += ca.curvature;
         }
