@@ -17,16 +17,86 @@ pub const NAO_URDF: &str = include_str!("../../robots/nao.urdf");
 /// Names accepted by [`load_robot`] for embedded robots.
 pub const EMBEDDED_ROBOTS: &[&str] = &["nao"];
 
-/// The embedded Nao, parsed once and shared.
+/// The embedded Nao's parsed model (`robots/nao.model.json`): what
+/// `from_urdf_str(NAO_URDF, "<embedded nao>")` gives, serialised, with the [`NAO_MODEL_KEY`] it
+/// was made from. Reading it takes under 0.3 ms where parsing the URDF takes about 4 ms (a
+/// tolerant XML pass and urdf-rs); every command starts with it.
+pub const NAO_MODEL_JSON: &str = include_str!("../../robots/nao.model.json");
+
+/// FNV-1a (64 bit) of `texts`, each followed by a 0 byte, carriage returns left out (so a
+/// checkout with CRLF line ends has the same key); evaluated at compile time.
+const fn fnv1a(texts: &[&str]) -> u64 {
+    let mut hash = 0xcbf2_9ce4_8422_2325_u64;
+    let mut t = 0;
+    while t < texts.len() {
+        let bytes = texts[t].as_bytes();
+        let mut i = 0;
+        while i <= bytes.len() {
+            let byte = if i < bytes.len() { bytes[i] } else { 0 };
+            if byte != b'\r' {
+                hash = (hash ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+            i += 1;
+        }
+        t += 1;
+    }
+    hash
+}
+
+/// The key of the embedded model: a hash of the URDF and of the code that reads it into a
+/// [`RobotModel`] (the URDF reader, the tolerant pre-pass, the inertia checks and the model's
+/// own definition), fixed when the crate is compiled. [`nao`] uses `robots/nao.model.json`
+/// only when its key is this one, so an edit of any of these files can never be met by a
+/// stale model: the URDF is parsed instead (and the test `the_embedded_nao_model_is_current`
+/// fails until the file is made anew, see `robots/README.md`).
+pub const NAO_MODEL_KEY: u64 = fnv1a(&[
+    NAO_URDF,
+    include_str!("urdf/mod.rs"),
+    include_str!("urdf/collision.rs"),
+    include_str!("urdf_sanitize.rs"),
+    include_str!("inertia.rs"),
+    include_str!("robot.rs"),
+]);
+
+/// The serialised form of `robots/nao.model.json`.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EmbeddedModel {
+    /// [`NAO_MODEL_KEY`] as 16 hexadecimal digits.
+    key: String,
+    model: RobotModel,
+}
+
+/// The embedded model when its key is current, else `None`.
+pub fn embedded_nao_model() -> Option<RobotModel> {
+    let embedded: EmbeddedModel = serde_json::from_str(NAO_MODEL_JSON).ok()?;
+    (embedded.key == format!("{NAO_MODEL_KEY:016x}")).then_some(embedded.model)
+}
+
+/// The text of `robots/nao.model.json` for the embedded URDF and this crate's reader.
+pub fn nao_model_json() -> Result<String> {
+    let model = super::urdf::from_urdf_str(NAO_URDF, "<embedded nao>")?;
+    let embedded = EmbeddedModel {
+        key: format!("{NAO_MODEL_KEY:016x}"),
+        model,
+    };
+    serde_json::to_string_pretty(&embedded)
+        .map(|text| text + "\n")
+        .map_err(|e| Error::invalid_parameter("embedded Nao model", "JSON", e.to_string()))
+}
+
+/// The embedded Nao, read once and shared: its parsed model when current (see
+/// [`NAO_MODEL_KEY`]), else its URDF parsed.
 pub fn nao() -> Arc<RobotModel> {
     static NAO: OnceLock<Arc<RobotModel>> = OnceLock::new();
     NAO.get_or_init(|| {
-        // The embedded file is part of the crate and tested; failing to parse it is a build bug.
-        #[allow(clippy::expect_used)]
-        Arc::new(
+        Arc::new(embedded_nao_model().unwrap_or_else(|| {
+            // The embedded file is part of the crate and tested; failing to parse it is a
+            // build bug.
+            #[allow(clippy::expect_used)]
             super::urdf::from_urdf_str(NAO_URDF, "<embedded nao>")
-                .expect("the embedded Nao URDF is valid (tested)"),
-        )
+                .expect("the embedded Nao URDF is valid (tested)")
+        }))
     })
     .clone()
 }

@@ -15,7 +15,7 @@ use nalgebra::{IsometryMatrix3, Matrix3, Unit, Vector3};
 use crate::{Error, Result};
 
 /// What a joint allows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum JointKind {
     /// Rotation about the axis, within limits.
     Revolute,
@@ -26,7 +26,7 @@ pub enum JointKind {
 }
 
 /// Joint limits as the URDF gives them.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JointLimits {
     /// Lower position limit (rad or m); `-inf` for continuous joints.
     pub lower: f64,
@@ -46,7 +46,7 @@ impl JointLimits {
 }
 
 /// A joint whose position follows another's: `q = multiplier * q_leader + offset`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mimic {
     /// Index of the joint that is followed.
     pub leader: usize,
@@ -57,7 +57,7 @@ pub struct Mimic {
 }
 
 /// A moving joint of the tree.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Joint {
     /// Joint name (for the Nao, the NAOqi name).
     pub name: String,
@@ -78,7 +78,7 @@ pub struct Joint {
 }
 
 /// A rigid body: one or more URDF links welded by fixed joints.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Body {
     /// Name of the URDF link whose frame is the body frame.
     pub name: String,
@@ -93,7 +93,7 @@ pub struct Body {
 }
 
 /// A named frame attached to a body: every URDF link, and every sensor or contact frame.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Frame {
     /// The URDF link name.
     pub name: String,
@@ -104,7 +104,7 @@ pub struct Frame {
 }
 
 /// A primitive collision or visual shape.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Shape {
     /// An axis-aligned box with the given half extents (m).
     Box {
@@ -126,7 +126,7 @@ pub enum Shape {
 }
 
 /// A collision shape attached to a body.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Collision {
     /// The URDF link the shape was declared in.
     pub link: String,
@@ -138,8 +138,23 @@ pub struct Collision {
     pub shape: Shape,
 }
 
-/// An immutable rigid-body model of a robot.
-#[derive(Debug, Clone)]
+/// A name index serialised in name order, so that a model's serialised form is reproducible
+/// (the embedded Nao's `robots/nao.model.json`).
+fn sorted<S: serde::Serializer>(
+    map: &HashMap<String, usize>,
+    serializer: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    serde::Serialize::serialize(
+        &map.iter().collect::<std::collections::BTreeMap<_, _>>(),
+        serializer,
+    )
+}
+
+/// An immutable rigid-body model of a robot (serialisable: the embedded Nao ships its parsed
+/// form, [`crate::model::nao`]; a deserialised model is refused unless its indices are
+/// consistent, so no index from a file can panic an algorithm).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(remote = "Self")]
 pub struct RobotModel {
     pub(crate) name: String,
     pub(crate) source: String,
@@ -147,7 +162,9 @@ pub struct RobotModel {
     pub(crate) joints: Vec<Joint>,
     pub(crate) frames: Vec<Frame>,
     pub(crate) collisions: Vec<Collision>,
+    #[serde(serialize_with = "sorted")]
     pub(crate) joint_index: HashMap<String, usize>,
+    #[serde(serialize_with = "sorted")]
     pub(crate) frame_index: HashMap<String, usize>,
     /// For each body, the joints on the path from the root to it, root first.
     pub(crate) supporting_joints: Vec<Vec<usize>>,
@@ -157,6 +174,97 @@ pub struct RobotModel {
     pub(crate) notes: Vec<String>,
     /// Per link whose inertia tensor is not physically valid, what is wrong with it.
     pub(crate) inertia_problems: Vec<String>,
+}
+
+impl serde::Serialize for RobotModel {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        RobotModel::serialize(self, serializer)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for RobotModel {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
+        let model = RobotModel::deserialize(deserializer)?;
+        model
+            .check_indices()
+            .map_err(|why| serde::de::Error::custom(format!("robot model: {why}")))?;
+        Ok(model)
+    }
+}
+
+impl RobotModel {
+    /// The structure every algorithm relies on, as the URDF reader builds it: joint `j` moves
+    /// body `j + 1` from a body of smaller index, every body, frame, collision, mimic leader and
+    /// supporting joint index in range, and the name indices answering each name's own entry.
+    fn check_indices(&self) -> std::result::Result<(), String> {
+        let (nb, nj) = (self.bodies.len(), self.joints.len());
+        if nb != nj + 1 {
+            return Err(format!(
+                "{nb} bodies for {nj} joints (needs one more body than joints)"
+            ));
+        }
+        for (j, joint) in self.joints.iter().enumerate() {
+            if joint.child_body != j + 1 || joint.parent_body > j {
+                return Err(format!(
+                    "joint {j} ({}) does not move body {} from a lower one",
+                    joint.name,
+                    j + 1
+                ));
+            }
+            if joint.mimic.is_some_and(|m| m.leader >= nj) {
+                return Err(format!(
+                    "joint {j} ({}) mimics a joint out of range",
+                    joint.name
+                ));
+            }
+        }
+        for (b, body) in self.bodies.iter().enumerate() {
+            if body.parent_joint != b.checked_sub(1) {
+                return Err(format!(
+                    "body {b} ({}) has the wrong parent joint",
+                    body.name
+                ));
+            }
+        }
+        if let Some(f) = self.frames.iter().find(|f| f.body >= nb) {
+            return Err(format!("frame {} on body {} out of range", f.name, f.body));
+        }
+        if let Some(c) = self.collisions.iter().find(|c| c.body >= nb) {
+            return Err(format!(
+                "collision of {} on body {} out of range",
+                c.link, c.body
+            ));
+        }
+        if self.supporting_joints.len() != nb
+            || self.supporting_joints.iter().flatten().any(|&j| j >= nj)
+        {
+            return Err("supporting joints out of range".to_string());
+        }
+        let names_match = |index: &HashMap<String, usize>, names: Vec<&str>| {
+            index.len() == names.len()
+                && index
+                    .iter()
+                    .all(|(name, &i)| names.get(i) == Some(&name.as_str()))
+        };
+        if !names_match(
+            &self.joint_index,
+            self.joints.iter().map(|j| j.name.as_str()).collect(),
+        ) {
+            return Err("the joint name index does not match the joints".to_string());
+        }
+        if !names_match(
+            &self.frame_index,
+            self.frames.iter().map(|f| f.name.as_str()).collect(),
+        ) {
+            return Err("the frame name index does not match the frames".to_string());
+        }
+        Ok(())
+    }
 }
 
 impl RobotModel {
