@@ -17,7 +17,9 @@ use crawlgait_core::statics::quasi_static::{
     solve_quasi_static_warm,
 };
 use crawlgait_core::statics::table::{PoseStatus, TorqueTable};
-use crawlgait_core::statics::table_builder::{build_torque_table, pose_statics};
+use crawlgait_core::statics::table_builder::{
+    build_torque_table, build_torque_table_to_binary, pose_statics,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Unit, Vector3};
 
@@ -157,6 +159,35 @@ fn bench(c: &mut Criterion) {
     c.bench_function("build_torque_table (Table 1, 9,975 poses)", |b| {
         b.iter(|| build_torque_table(&model, black_box(&grid), &settings, &|_| {}).expect("table"))
     });
+
+    // The table to a new binary file: written as it is built (what `crawlgait table --out
+    // t.bin` does), and built then written whole, for comparison.
+    let dir = std::env::temp_dir().join(format!("crawlgait-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temporary folder");
+    let path = dir.join("table.bin");
+    c.bench_function(
+        "build_torque_table_to_binary (Table 1, written as built to a new file)",
+        |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_file(&path);
+                build_torque_table_to_binary(&model, black_box(&grid), &settings, &|_| {}, &path)
+                    .expect("table")
+            })
+        },
+    );
+    c.bench_function(
+        "build_torque_table + write_binary (Table 1, written whole to a new file)",
+        |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_file(&path);
+                let table = build_torque_table(&model, black_box(&grid), &settings, &|_| {})
+                    .expect("table");
+                table.write_binary(&path).expect("written");
+                table
+            })
+        },
+    );
+    std::fs::remove_dir_all(&dir).expect("temporary folder removed");
 }
 
 criterion_group! {

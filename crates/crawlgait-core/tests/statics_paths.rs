@@ -389,3 +389,61 @@ fn the_table_matches_the_stop_26_builder_to_1e_9_n_m() {
     eprintln!("largest torque difference to the stop 26 builder: {largest:.3e} N m");
     assert!(largest <= 1e-9, "{largest:e} N m");
 }
+
+/// `build_torque_table_to_binary` writes, as it builds, exactly the binary form of the table it
+/// returns, which is the table `build_torque_table` gives; on an error it leaves no file.
+#[test]
+fn the_table_written_as_built_is_the_table_built() {
+    use crawlgait_core::kinematics::crawl_model::CrawlModel;
+    use crawlgait_core::statics::grid::{Grid3, GridAxis};
+    use crawlgait_core::statics::table_builder::{
+        build_torque_table, build_torque_table_to_binary,
+    };
+    use crawlgait_core::units::deg_to_rad;
+    let (crawl, _) = CrawlModel::nao().unwrap();
+    let settings = StaticsSettings::new(&crawl.robot);
+    let axis = |name, lo: f64, hi: f64, step: f64| {
+        GridAxis::from_range(deg_to_rad(lo), deg_to_rad(hi), deg_to_rad(step))
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    // Rows of every status: theta4 out to where the chain does not close.
+    let grid = Grid3::new(
+        axis("theta3", 0.0, 30.0, 7.5),
+        axis("theta4", -60.0, 20.0, 10.0),
+        axis("alpha", -120.0, -30.0, 7.5),
+    );
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("table-as-built");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("t.bin");
+    let streamed = build_torque_table_to_binary(&crawl, &grid, &settings, &|_| {}, &path).unwrap();
+    let built = build_torque_table(&crawl, &grid, &settings, &|_| {}).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(
+        bytes,
+        built.to_binary(),
+        "the file is the built table's binary form"
+    );
+    assert_eq!(bytes, streamed.to_binary());
+    let statuses: std::collections::BTreeSet<_> =
+        built.poses.iter().map(|p| p.status.as_str()).collect();
+    assert!(
+        statuses.len() >= 2,
+        "poses of more than one status: {statuses:?}"
+    );
+    // An invalid setting fails before any file exists; so does a missing folder.
+    let mut bad = settings.clone();
+    bad.friction_coefficient = f64::NAN;
+    let fresh = dir.join("u.bin");
+    assert!(build_torque_table_to_binary(&crawl, &grid, &bad, &|_| {}, &fresh).is_err());
+    let nowhere = dir.join("missing").join("t.bin");
+    let message = build_torque_table_to_binary(&crawl, &grid, &settings, &|_| {}, &nowhere)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("missing"), "{message}");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["t.bin"], "no other file, no temporary file");
+}

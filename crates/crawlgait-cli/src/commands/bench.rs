@@ -25,7 +25,9 @@ use crawlgait_core::statics::grid::Grid3;
 use crawlgait_core::statics::grid::GridAxis;
 use crawlgait_core::statics::quasi_static::StaticsSettings;
 use crawlgait_core::statics::table::TorqueTable;
-use crawlgait_core::statics::table_builder::{build_torque_table, pose_statics};
+use crawlgait_core::statics::table_builder::{
+    build_torque_table, build_torque_table_to_binary, pose_statics,
+};
 use crawlgait_core::units::deg_to_rad;
 
 use crate::args::BenchCommand;
@@ -200,6 +202,18 @@ pub fn run(args: &BenchCommand) -> Result<()> {
             grid.len()
         ),
         start.elapsed(),
+    );
+    let dir = std::env::temp_dir().join(format!("crawlgait-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {dir:?}"))?;
+    let path = dir.join("table.bin");
+    let start = Instant::now();
+    let written = build_torque_table_to_binary(&model, &grid, &settings, &|_| {}, &path);
+    let elapsed = start.elapsed();
+    let _ = std::fs::remove_dir_all(&dir);
+    written.with_context(|| format!("writing {path:?}"))?;
+    show(
+        "  the same, written as it is built to a new binary file",
+        elapsed,
     );
     same_as_stop_26(&model, &settings)?;
     elbow_search_bench(&model, &grid, &settings)?;

@@ -11,7 +11,7 @@ use crawlgait_core::statics::grid::{Grid3, GridAxis};
 use crawlgait_core::statics::quasi_static::StaticsSettings;
 use crawlgait_core::statics::quasi_static::settings::DEFAULT_FRICTION_COEFFICIENT;
 use crawlgait_core::statics::table::TorqueTable;
-use crawlgait_core::statics::table_builder::build_torque_table;
+use crawlgait_core::statics::table_builder::{build_torque_table, build_torque_table_to_binary};
 use crawlgait_core::units::deg_to_rad;
 
 use crate::args::{CrawlModelChoice, GaitArgs, TableArgs};
@@ -124,6 +124,37 @@ pub fn build_table(model: &CrawlModel, args: &TableArgs, quiet: bool) -> Result<
     build_table_with(model, &grid, &settings, quiet)
 }
 
+/// Builds our table with a progress bar, written to the binary file `path` as it is built
+/// ([`build_torque_table_to_binary`]).
+pub fn build_table_to_binary(
+    model: &CrawlModel,
+    args: &TableArgs,
+    quiet: bool,
+    path: &Path,
+) -> Result<TorqueTable> {
+    let grid = grid(args, model)?;
+    let settings = statics_settings(model, args)?;
+    let bar = table_bar(&grid, quiet);
+    let table = build_torque_table_to_binary(
+        model,
+        &grid,
+        &settings,
+        &|done| bar.set_position(done as u64),
+        path,
+    )
+    .with_context(|| format!("building the torque table into {path:?}"))?;
+    bar.finish_and_clear();
+    Ok(table)
+}
+
+fn table_bar(grid: &Grid3, quiet: bool) -> indicatif::ProgressBar {
+    crate::progress::bar(
+        grid.len() as u64,
+        "torque table {bar:40} {pos}/{len} poses {elapsed}",
+        quiet,
+    )
+}
+
 /// Builds our table on `grid` with `settings`, with a progress bar unless `quiet`.
 pub fn build_table_with(
     model: &CrawlModel,
@@ -131,11 +162,7 @@ pub fn build_table_with(
     settings: &StaticsSettings,
     quiet: bool,
 ) -> Result<TorqueTable> {
-    let bar = crate::progress::bar(
-        grid.len() as u64,
-        "torque table {bar:40} {pos}/{len} poses {elapsed}",
-        quiet,
-    );
+    let bar = table_bar(grid, quiet);
     let table = build_torque_table(model, grid, settings, &|done| bar.set_position(done as u64))
         .context("building the torque table")?;
     bar.finish_and_clear();

@@ -20,12 +20,19 @@ pub fn run(args: &TableCommand) -> Result<()> {
         other => anyhow::bail!("--method {other:?}: expected quasi-static or settle"),
     }
     let started = Instant::now();
-    let table = setup::build_table(&model, &args.table, false)?;
+    let table = if is_binary(&args.out) {
+        // Written as it is built: each row's numbers go to the file from the thread that
+        // solved it.
+        setup::build_table_to_binary(&model, &args.table, false, &args.out)?
+    } else {
+        let table = setup::build_table(&model, &args.table, false)?;
+        write(&table, &args.out)?;
+        table
+    };
     let elapsed = started.elapsed();
-    write(&table, &args.out)?;
     let count = |s: PoseStatus| table.poses.iter().filter(|p| p.status == s).count();
     println!(
-        "torque table: {} poses in {:.2} s ({})",
+        "torque table: {} poses in {:.2} s, written ({})",
         table.poses.len(),
         elapsed.as_secs_f64(),
         table.source
@@ -59,12 +66,15 @@ pub fn run(args: &TableCommand) -> Result<()> {
     Ok(())
 }
 
+/// Whether `path` names a binary table (extension `.bin`, any case).
+fn is_binary(path: &std::path::Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("bin"))
+}
+
 /// Writes CSV or binary by extension.
 pub fn write(table: &TorqueTable, path: &std::path::Path) -> Result<()> {
-    let binary = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("bin"));
-    if binary {
+    if is_binary(path) {
         table.write_binary(path)
     } else {
         table.write_csv(path)

@@ -156,6 +156,29 @@ impl TorqueTable {
     /// stays parseable), the source free of line breaks, and every `Ok` pose's torques finite (the
     /// interpolator relies on it).
     pub fn validate(&self) -> Result<()> {
+        use rayon::prelude::*;
+        self.validate_layout()?;
+        if self.poses.len() != self.grid.len() {
+            return Err(Error::Dimension {
+                what: "torque table poses (one per grid point)".to_string(),
+                expected: self.grid.len(),
+                actual: self.poses.len(),
+            });
+        }
+        // The first inconsistent pose in index order, whatever the thread count.
+        match self
+            .poses
+            .par_iter()
+            .enumerate()
+            .find_map_first(|(index, pose)| self.validate_pose(index, pose).err())
+        {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// The checks of [`Self::validate`] that do not read the poses: grid keys, source, names.
+    pub(crate) fn validate_layout(&self) -> Result<()> {
         for (axis, name) in self.grid.axes().into_iter().zip(super::grid::AXIS_NAMES) {
             crate::error::ensure_finite(&format!("{name} axis min"), axis.min)?;
             crate::error::ensure_finite(&format!("{name} axis step"), axis.step)?;
@@ -178,42 +201,36 @@ impl TorqueTable {
         check_names("torque name", &self.torque_names)?;
         check_names("angle name", &self.angle_names)?;
         check_names("contact name", &self.contact_names)?;
-        if self.poses.len() != self.grid.len() {
-            return Err(Error::Dimension {
-                what: "torque table poses (one per grid point)".to_string(),
-                expected: self.grid.len(),
-                actual: self.poses.len(),
-            });
+        Ok(())
+    }
+
+    /// The checks of [`Self::validate`] on pose `index`: its vectors' lengths, its limit
+    /// violations' names, and finite torques when it is `Ok`.
+    pub(crate) fn validate_pose(&self, index: usize, pose: &PoseRecord) -> Result<()> {
+        let lengths = [
+            ("torques_nm", self.torque_names.len(), pose.torques_nm.len()),
+            ("angles_rad", self.angle_names.len(), pose.angles_rad.len()),
+            (
+                "contact_forces_n",
+                self.contact_names.len(),
+                pose.contact_forces_n.len(),
+            ),
+        ];
+        for (field, expected, actual) in lengths {
+            if expected != actual {
+                return Err(Error::Dimension {
+                    what: format!("pose {index} {field}"),
+                    expected,
+                    actual,
+                });
+            }
         }
-        for (index, pose) in self.poses.iter().enumerate() {
-            let lengths = [
-                ("torques_nm", self.torque_names.len(), pose.torques_nm.len()),
-                ("angles_rad", self.angle_names.len(), pose.angles_rad.len()),
-                (
-                    "contact_forces_n",
-                    self.contact_names.len(),
-                    pose.contact_forces_n.len(),
-                ),
-            ];
-            for (field, expected, actual) in lengths {
-                if expected != actual {
-                    return Err(Error::Dimension {
-                        what: format!("pose {index} {field}"),
-                        expected,
-                        actual,
-                    });
-                }
-            }
-            for violation in &pose.limit_violations {
-                check_name("limit violation", violation)?;
-            }
-            if pose.status.is_ok() {
-                for (name, &value) in self.torque_names.iter().zip(&pose.torques_nm) {
-                    crate::error::ensure_finite_with(
-                        || format!("pose {index} (ok) {name}_nm"),
-                        value,
-                    )?;
-                }
+        for violation in &pose.limit_violations {
+            check_name("limit violation", violation)?;
+        }
+        if pose.status.is_ok() {
+            for (name, &value) in self.torque_names.iter().zip(&pose.torques_nm) {
+                crate::error::ensure_finite_with(|| format!("pose {index} (ok) {name}_nm"), value)?;
             }
         }
         Ok(())

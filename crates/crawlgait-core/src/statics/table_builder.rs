@@ -10,6 +10,8 @@
 //! [`crate::statics::quasi_static::WarmStart`]), cleared at the start of each row, so the result
 //! does not depend on the thread count or the scheduling.
 
+use std::path::Path;
+
 use nalgebra::{Unit, Vector3};
 use rayon::prelude::*;
 
@@ -23,6 +25,7 @@ use crate::statics::quasi_static::{
     Contact, StaticsScratch, StaticsSettings, StaticsSolution, StaticsStatus, WarmStart,
     solve_quasi_static_warm,
 };
+use crate::statics::table::binary::{BinaryTableFile, POSITIONED_WRITES};
 use crate::statics::table::{PoseRecord, PoseStatus, TorqueTable};
 use crate::{Error, Result};
 
@@ -64,6 +67,53 @@ impl PoseScratch {
             contacts: Vec::with_capacity(n_contacts),
             warm: WarmStart::new(),
         }
+    }
+}
+
+/// Poses' values waiting to be written to a [`BinaryTableFile`]: consecutive rows of one
+/// worker, written in one positioned write when the next row is not adjacent or the run
+/// reaches [`PendingValues::RUN_BYTES`].
+#[derive(Default)]
+struct PendingValues {
+    bytes: Vec<u8>,
+    first: usize,
+    count: usize,
+}
+
+impl PendingValues {
+    /// About 650 KB: runs this long write the file as fast as one write of it all (measured on
+    /// this project's VM: 6.1 MB in 1.2-1.5 ms either way, where rows alone, 15 KB each for
+    /// Table 1, took 2.6-3.6 ms and made the sync slower too).
+    const RUN_BYTES: usize = 640 * 1024;
+
+    fn add(&mut self, file: &BinaryTableFile, first: usize, records: &[PoseRecord]) -> Result<()> {
+        if self.count > 0
+            && (self.first + self.count != first || self.bytes.len() >= Self::RUN_BYTES)
+        {
+            self.write(file)?;
+        }
+        if self.count == 0 {
+            self.first = first;
+        }
+        for record in records {
+            file.push_pose_values(record, &mut self.bytes)?;
+        }
+        self.count += records.len();
+        Ok(())
+    }
+
+    fn write(&mut self, file: &BinaryTableFile) -> Result<()> {
+        file.write_values(self.first, self.count, &self.bytes)?;
+        self.bytes.clear();
+        self.count = 0;
+        Ok(())
+    }
+
+    fn flush(mut self, file: &BinaryTableFile) -> Result<()> {
+        if self.count > 0 {
+            self.write(file)?;
+        }
+        Ok(())
     }
 }
 
@@ -166,7 +216,61 @@ pub fn build_torque_table(
     settings: &StaticsSettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<TorqueTable> {
+    build(model, grid, settings, progress, None)
+}
+
+/// [`build_torque_table`], written to `path` in the binary form
+/// ([`crate::statics::table::binary`]) as it is built: each row's numbers go to their place in
+/// the file from the thread that solved it, so writing costs the build next to nothing; the
+/// statuses and limit violations follow at the end, then sync and rename. The file is byte for
+/// byte [`TorqueTable::to_binary`] of the table returned; on an error no file is left (nothing
+/// ever has the final name half-written).
+pub fn build_torque_table_to_binary(
+    model: &CrawlModel,
+    grid: &Grid3,
+    settings: &StaticsSettings,
+    progress: &(dyn Fn(usize) + Sync),
+    path: &Path,
+) -> Result<TorqueTable> {
+    if !POSITIONED_WRITES {
+        let table = build_torque_table(model, grid, settings, progress)?;
+        table.write_binary(path)?;
+        return Ok(table);
+    }
     settings.validate(&model.robot)?;
+    let file = BinaryTableFile::create(path, &layout(model, grid))?;
+    let table = build(model, grid, settings, progress, Some(&file))?;
+    file.finish(&table)?;
+    Ok(table)
+}
+
+/// The table of `model` over `grid` without its poses: source and name lists.
+fn layout(model: &CrawlModel, grid: &Grid3) -> TorqueTable {
+    TorqueTable {
+        grid: *grid,
+        source: QUASI_STATIC_SOURCE.to_string(),
+        torque_names: actuated_joint_names(model),
+        angle_names: model
+            .robot
+            .joints()
+            .iter()
+            .map(|j| j.name.clone())
+            .collect(),
+        contact_names: contact_names(model),
+        poses: Vec::new(),
+    }
+}
+
+fn build(
+    model: &CrawlModel,
+    grid: &Grid3,
+    settings: &StaticsSettings,
+    progress: &(dyn Fn(usize) + Sync),
+    file: Option<&BinaryTableFile>,
+) -> Result<TorqueTable> {
+    settings.validate(&model.robot)?;
+    let mut table = layout(model, grid);
+    table.validate_layout()?;
     let actuated: Vec<usize> = model
         .robot
         .joints()
@@ -177,43 +281,51 @@ pub fn build_torque_table(
         .collect();
     let n_contacts = contact_count(model);
     let done = std::sync::atomic::AtomicUsize::new(0);
-    // One row: the poses along alpha at fixed (theta3, theta4), in order, warm-started.
+    // The poses are solved in place (no copy of the table at the end): empty records first,
+    // made in parallel, then one row at a time, the poses along alpha at fixed (theta3,
+    // theta4), in order, warm-started; each pose checked as `TorqueTable::validate` would.
     let row_length = grid.alpha.count.max(1);
-    let rows = grid.len() / row_length;
-    let poses: Result<Vec<Vec<PoseRecord>>> = (0..rows)
+    let mut poses = Vec::with_capacity(grid.len());
+    (0..grid.len())
         .into_par_iter()
-        .map_init(
-            || PoseScratch::new(model, n_contacts),
-            |scratch, row| {
+        .map(|_| PoseRecord::unknown(PoseStatus::Missing, 0, 0, 0))
+        .collect_into_vec(&mut poses);
+    let layout = &table;
+    poses
+        .par_chunks_mut(row_length)
+        .enumerate()
+        .try_fold(
+            || {
+                (
+                    PoseScratch::new(model, n_contacts),
+                    PendingValues::default(),
+                )
+            },
+            |(mut scratch, mut pending), (row, records)| -> Result<_> {
                 scratch.warm.clear();
-                let records = (row * row_length..(row + 1) * row_length)
-                    .map(|index| {
-                        solve_point(model, settings, &actuated, grid.point(index), scratch)
-                    })
-                    .collect::<Result<Vec<_>>>();
-                let before = done.fetch_add(row_length, std::sync::atomic::Ordering::Relaxed);
-                let finished = before + row_length;
+                let first = row * row_length;
+                for (k, record) in records.iter_mut().enumerate() {
+                    let index = first + k;
+                    *record =
+                        solve_point(model, settings, &actuated, grid.point(index), &mut scratch)?;
+                    layout.validate_pose(index, record)?;
+                }
+                if let Some(file) = file {
+                    pending.add(file, first, records)?;
+                }
+                let before = done.fetch_add(records.len(), std::sync::atomic::Ordering::Relaxed);
+                let finished = before + records.len();
                 if finished / 256 != before / 256 || finished == grid.len() {
                     progress(finished);
                 }
-                records
+                Ok((scratch, pending))
             },
         )
-        .collect();
-    let poses: Vec<PoseRecord> = poses?.into_iter().flatten().collect();
-    let table = TorqueTable::new(
-        *grid,
-        QUASI_STATIC_SOURCE.to_string(),
-        actuated_joint_names(model),
-        model
-            .robot
-            .joints()
-            .iter()
-            .map(|j| j.name.clone())
-            .collect(),
-        contact_names(model),
-        poses,
-    )?;
+        .try_for_each(|state| match (state, file) {
+            (Ok((_, pending)), Some(file)) => pending.flush(file),
+            (state, _) => state.map(|_| ()),
+        })?;
+    table.poses = poses;
     Ok(table)
 }
 

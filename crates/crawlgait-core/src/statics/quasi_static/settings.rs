@@ -80,7 +80,7 @@ impl StaticsSettings {
             }
         }
         for (axis, value) in ["x", "y", "z"].iter().zip(self.gravity.iter()) {
-            crate::error::ensure_finite(&format!("gravity {axis}"), *value)?;
+            crate::error::ensure_finite_with(|| format!("gravity {axis}"), *value)?;
         }
         let eps = self.force_regularization;
         if !eps.is_finite() || eps <= 0.0 || eps > 1e-3 {

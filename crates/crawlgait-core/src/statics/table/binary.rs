@@ -48,9 +48,20 @@ fn values(pose: &PoseRecord) -> impl Iterator<Item = f64> + '_ {
         .copied()
 }
 
+/// How many numbers a pose stores.
+fn value_count(pose: &PoseRecord) -> usize {
+    pose.torques_nm.len() + pose.angles_rad.len() + 3 * pose.contact_forces_n.len()
+}
+
 impl TorqueTable {
-    /// The table in the binary form (see the module documentation).
-    pub fn to_binary(&self) -> Vec<u8> {
+    /// The numbers per pose the name lists call for.
+    fn values_per_pose(&self) -> usize {
+        self.torque_names.len() + self.angle_names.len() + 3 * self.contact_names.len()
+    }
+
+    /// The bytes before the statuses: magic, version, JSON header and grid (the poses are not
+    /// read).
+    fn binary_prefix(&self) -> Vec<u8> {
         let header = Header {
             source: self.source.clone(),
             torque_names: self.torque_names.clone(),
@@ -59,9 +70,7 @@ impl TorqueTable {
         };
         // Serialising plain strings into a Vec cannot fail.
         let header = serde_json::to_vec(&header).unwrap_or_default();
-        let per_pose =
-            self.torque_names.len() + self.angle_names.len() + 3 * self.contact_names.len();
-        let mut out = Vec::with_capacity(96 + header.len() + self.poses.len() * (5 + 8 * per_pose));
+        let mut out = Vec::with_capacity(88 + header.len());
         out.extend_from_slice(&MAGIC);
         out.extend_from_slice(&VERSION.to_le_bytes());
         out.extend_from_slice(&(header.len() as u32).to_le_bytes());
@@ -71,14 +80,18 @@ impl TorqueTable {
             out.extend_from_slice(&axis.step.to_le_bytes());
             out.extend_from_slice(&(axis.count as u64).to_le_bytes());
         }
-        for pose in &self.poses {
-            out.push(status_code(pose.status));
-        }
+        out
+    }
+
+    /// The table in the binary form (see the module documentation).
+    pub fn to_binary(&self) -> Vec<u8> {
+        let per_pose = self.values_per_pose();
+        let mut out = self.binary_prefix();
+        out.reserve(self.poses.len() * (5 + 8 * per_pose));
+        out.extend(self.poses.iter().map(|p| status_code(p.status)));
         // The values, pose by pose in parallel (each pose's block has the same size when the
         // table is consistent, as `TorqueTable::new` makes it; serially otherwise).
-        let uniform = self.poses.iter().all(|p| {
-            p.torques_nm.len() + p.angles_rad.len() + 3 * p.contact_forces_n.len() == per_pose
-        });
+        let uniform = self.poses.iter().all(|p| value_count(p) == per_pose);
         if uniform && per_pose > 0 {
             use rayon::prelude::*;
             let start = out.len();
@@ -93,16 +106,10 @@ impl TorqueTable {
                 });
         } else {
             for pose in &self.poses {
-                for value in values(pose) {
-                    out.extend_from_slice(&value.to_le_bytes());
-                }
+                push_values(pose, &mut out);
             }
         }
-        for pose in &self.poses {
-            let joined = pose.limit_violations.join(";");
-            out.extend_from_slice(&(joined.len() as u32).to_le_bytes());
-            out.extend_from_slice(joined.as_bytes());
-        }
+        out.extend_from_slice(&violations_section(&self.poses));
         out
     }
 
@@ -244,6 +251,190 @@ fn status_code(status: PoseStatus) -> u8 {
     }
 }
 
+/// Appends a pose's values as little-endian f64.
+fn push_values(pose: &PoseRecord, out: &mut Vec<u8>) {
+    for value in values(pose) {
+        out.extend_from_slice(&value.to_le_bytes());
+    }
+}
+
+/// The limit-violation section: per pose, a u32 byte length and the names joined by `;`
+/// (made in parallel, a thousand poses a piece).
+fn violations_section(poses: &[PoseRecord]) -> Vec<u8> {
+    use rayon::prelude::*;
+    let pieces: Vec<Vec<u8>> = poses
+        .par_chunks(1024)
+        .map(|chunk| {
+            let mut piece = Vec::new();
+            push_violations(chunk, &mut piece);
+            piece
+        })
+        .collect();
+    pieces.concat()
+}
+
+/// Appends the limit violations of `poses` in the section's form.
+fn push_violations(poses: &[PoseRecord], out: &mut Vec<u8>) {
+    for pose in poses {
+        let length: usize = pose.limit_violations.iter().map(String::len).sum::<usize>()
+            + pose.limit_violations.len().saturating_sub(1);
+        out.extend_from_slice(&(length as u32).to_le_bytes());
+        for (i, name) in pose.limit_violations.iter().enumerate() {
+            if i > 0 {
+                out.push(b';');
+            }
+            out.extend_from_slice(name.as_bytes());
+        }
+    }
+}
+
+/// Whether [`BinaryTableFile`] can write at an offset on this platform (with `pwrite` on Unix,
+/// `seek_write` on Windows); elsewhere a table is written whole once built.
+pub(crate) const POSITIONED_WRITES: bool = cfg!(any(unix, windows));
+
+#[cfg(unix)]
+fn write_all_at(file: &std::fs::File, bytes: &[u8], offset: u64) -> std::io::Result<()> {
+    std::os::unix::fs::FileExt::write_all_at(file, bytes, offset)
+}
+
+#[cfg(windows)]
+fn write_all_at(file: &std::fs::File, mut bytes: &[u8], mut offset: u64) -> std::io::Result<()> {
+    while !bytes.is_empty() {
+        let written = std::os::windows::fs::FileExt::seek_write(file, bytes, offset)?;
+        if written == 0 {
+            return Err(std::io::ErrorKind::WriteZero.into());
+        }
+        bytes = &bytes[written..];
+        offset += written as u64;
+    }
+    Ok(())
+}
+
+#[cfg(not(any(unix, windows)))]
+fn write_all_at(_: &std::fs::File, _: &[u8], _: u64) -> std::io::Result<()> {
+    Err(std::io::ErrorKind::Unsupported.into())
+}
+
+/// A binary table file written while its table is built: the poses' values (the bulk of the
+/// file, a fixed size per pose) go to their place from any thread as soon as they are known
+/// (best in runs of a few hundred kilobytes: small positioned writes cost the kernel more),
+/// and [`BinaryTableFile::finish`] adds the statuses and limit violations, syncs and renames.
+/// The file is written under a temporary name next to `path`, removed unless finished, so no
+/// half-written table ever has the final name. The finished file is byte for byte
+/// [`TorqueTable::to_binary`] of the finished table.
+pub(crate) struct BinaryTableFile {
+    file: std::fs::File,
+    temporary: std::path::PathBuf,
+    path: std::path::PathBuf,
+    /// The magic, version, header and grid, written at offset 0.
+    prefix: Vec<u8>,
+    poses: usize,
+    per_pose: usize,
+    /// How many poses' values were written.
+    written: std::sync::atomic::AtomicUsize,
+    finished: bool,
+}
+
+impl BinaryTableFile {
+    /// Starts the file of `layout`'s grid, source and name lists (its poses are not read).
+    pub(crate) fn create(path: &Path, layout: &TorqueTable) -> Result<Self> {
+        let temporary = crate::io::temporary_sibling(path);
+        let file =
+            std::fs::File::create(&temporary).map_err(|e| Error::io("creating", &temporary, e))?;
+        let this = BinaryTableFile {
+            file,
+            temporary,
+            path: path.to_path_buf(),
+            prefix: layout.binary_prefix(),
+            poses: layout.grid.len(),
+            per_pose: layout.values_per_pose(),
+            written: std::sync::atomic::AtomicUsize::new(0),
+            finished: false,
+        };
+        write_all_at(&this.file, &this.prefix, 0)
+            .map_err(|e| Error::io("writing", &this.temporary, e))?;
+        Ok(this)
+    }
+
+    /// Appends `pose`'s values to `buffer`, in the file's form, for [`Self::write_values`].
+    pub(crate) fn push_pose_values(&self, pose: &PoseRecord, buffer: &mut Vec<u8>) -> Result<()> {
+        if value_count(pose) != self.per_pose {
+            return Err(Error::Dimension {
+                what: format!("pose values in {}", self.temporary.display()),
+                expected: self.per_pose,
+                actual: value_count(pose),
+            });
+        }
+        push_values(pose, buffer);
+        Ok(())
+    }
+
+    /// Writes `bytes`, the values of `count` poses from pose `first` on (made by
+    /// [`Self::push_pose_values`]), to their place in the file.
+    pub(crate) fn write_values(&self, first: usize, count: usize, bytes: &[u8]) -> Result<()> {
+        let pose_bytes = 8 * self.per_pose;
+        if first + count > self.poses || bytes.len() != count * pose_bytes {
+            return Err(Error::Dimension {
+                what: format!(
+                    "bytes of poses {first}..{} in {} ({} poses)",
+                    first + count,
+                    self.temporary.display(),
+                    self.poses
+                ),
+                expected: count * pose_bytes,
+                actual: bytes.len(),
+            });
+        }
+        let offset = (self.prefix.len() + self.poses + pose_bytes * first) as u64;
+        write_all_at(&self.file, bytes, offset)
+            .map_err(|e| Error::io("writing", &self.temporary, e))?;
+        self.written
+            .fetch_add(count, std::sync::atomic::Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Completes the file with `table`, whose poses' values were all written: the statuses and
+    /// limit violations, then sync and rename to the final name.
+    pub(crate) fn finish(mut self, table: &TorqueTable) -> Result<()> {
+        let written = *self.written.get_mut();
+        if table.binary_prefix() != self.prefix || table.poses.len() != self.poses {
+            return Err(Error::invalid_parameter(
+                "binary table",
+                self.path.display(),
+                "the finished table's grid or names differ from the file's",
+            ));
+        }
+        if written != self.poses {
+            return Err(Error::Dimension {
+                what: format!("poses written to {}", self.temporary.display()),
+                expected: self.poses,
+                actual: written,
+            });
+        }
+        let statuses: Vec<u8> = table.poses.iter().map(|p| status_code(p.status)).collect();
+        let violations = violations_section(&table.poses);
+        let values_end = self.prefix.len() + self.poses + 8 * self.per_pose * self.poses;
+        let io = |e| Error::io("writing", &self.temporary, e);
+        write_all_at(&self.file, &statuses, self.prefix.len() as u64).map_err(io)?;
+        write_all_at(&self.file, &violations, values_end as u64).map_err(io)?;
+        self.file
+            .sync_all()
+            .map_err(|e| Error::io("syncing", &self.temporary, e))?;
+        std::fs::rename(&self.temporary, &self.path)
+            .map_err(|e| Error::io("renaming", &self.path, e))?;
+        self.finished = true;
+        Ok(())
+    }
+}
+
+impl Drop for BinaryTableFile {
+    fn drop(&mut self) {
+        if !self.finished {
+            let _ = std::fs::remove_file(&self.temporary);
+        }
+    }
+}
+
 /// A bounds-checked little-endian cursor whose errors name the file and byte offset.
 struct Reader<'a> {
     bytes: &'a [u8],
@@ -342,6 +533,96 @@ mod tests {
             assert_eq!(bits(a), bits(b));
         }
         assert_eq!(back.to_binary(), table.to_binary());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    fn scratch_dir(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("crawlgait-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn a_file_written_as_built_is_to_binary_byte_for_byte() {
+        let mut table = sample_table(true);
+        table.poses[2].angles_rad[1] = f64::from_bits(0x7ff8_dead_beef_0002);
+        table.poses[7].limit_violations = vec!["LHipPitch".into()];
+        let dir = scratch_dir("bin-stream");
+        let path = dir.join("table.bin");
+        let file = BinaryTableFile::create(&path, &table).unwrap();
+        // Runs of poses in any order, from several threads, as the builder writes them.
+        let runs: Vec<(usize, usize)> = [(0, 4), (4, 1), (5, 9), (14, 3), (17, usize::MAX)]
+            .into_iter()
+            .map(|(first, n)| (first, n.min(table.poses.len().saturating_sub(first))))
+            .filter(|&(_, n)| n > 0)
+            .rev()
+            .collect();
+        std::thread::scope(|scope| {
+            for &(first, count) in &runs {
+                let (file, table) = (&file, &table);
+                scope.spawn(move || {
+                    let mut bytes = Vec::new();
+                    for pose in &table.poses[first..first + count] {
+                        file.push_pose_values(pose, &mut bytes).unwrap();
+                    }
+                    file.write_values(first, count, &bytes).unwrap();
+                });
+            }
+        });
+        assert!(!path.exists(), "no final name before finish");
+        file.finish(&table).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), table.to_binary());
+        assert_eq!(entries(&dir), ["table.bin"], "no temporary file left");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_unfinished_or_incomplete_file_leaves_nothing() {
+        let table = sample_table(false);
+        let dir = scratch_dir("bin-unfinished");
+        let path = dir.join("table.bin");
+        // Dropped before finishing (an error elsewhere in the build).
+        let file = BinaryTableFile::create(&path, &table).unwrap();
+        let mut bytes = Vec::new();
+        file.push_pose_values(&table.poses[0], &mut bytes).unwrap();
+        file.write_values(0, 1, &bytes).unwrap();
+        drop(file);
+        assert!(entries(&dir).is_empty());
+        // Finished with poses missing.
+        let file = BinaryTableFile::create(&path, &table).unwrap();
+        file.write_values(0, 1, &bytes).unwrap();
+        let message = file.finish(&table).unwrap_err().to_string();
+        assert!(message.contains("poses written"), "{message}");
+        assert!(entries(&dir).is_empty());
+        // Bytes that are not whole poses, poses past the end, a pose of the wrong size.
+        let file = BinaryTableFile::create(&path, &table).unwrap();
+        assert!(file.write_values(0, 2, &bytes).is_err());
+        assert!(file.write_values(table.poses.len(), 1, &bytes).is_err());
+        let mut short = table.poses[0].clone();
+        short.angles_rad.pop();
+        assert!(file.push_pose_values(&short, &mut Vec::new()).is_err());
+        // Finished with a table of other names.
+        let mut other = table.clone();
+        other.torque_names[0] = "LAnklePitch".into();
+        let message = file.finish(&other).unwrap_err().to_string();
+        assert!(message.contains("grid or names"), "{message}");
+        assert!(entries(&dir).is_empty());
+        // A folder that does not exist: refused at once, naming the file.
+        let missing = dir.join("no-such-folder").join("table.bin");
+        let message = BinaryTableFile::create(&missing, &table)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(message.contains("no-such-folder"), "{message}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
