@@ -67,18 +67,27 @@ struct EmbeddedModel {
     model: RobotModel,
 }
 
+/// [`NAO_MODEL_KEY`] as the file writes it.
+fn key_text() -> String {
+    format!("{NAO_MODEL_KEY:016x}")
+}
+
+/// The embedded URDF parsed.
+fn parse_nao_urdf() -> Result<RobotModel> {
+    super::urdf::from_urdf_str(NAO_URDF, "<embedded nao>")
+}
+
 /// The embedded model when its key is current, else `None`.
 pub fn embedded_nao_model() -> Option<RobotModel> {
     let embedded: EmbeddedModel = serde_json::from_str(NAO_MODEL_JSON).ok()?;
-    (embedded.key == format!("{NAO_MODEL_KEY:016x}")).then_some(embedded.model)
+    (embedded.key == key_text()).then_some(embedded.model)
 }
 
 /// The text of `robots/nao.model.json` for the embedded URDF and this crate's reader.
 pub fn nao_model_json() -> Result<String> {
-    let model = super::urdf::from_urdf_str(NAO_URDF, "<embedded nao>")?;
     let embedded = EmbeddedModel {
-        key: format!("{NAO_MODEL_KEY:016x}"),
-        model,
+        key: key_text(),
+        model: parse_nao_urdf()?,
     };
     serde_json::to_string_pretty(&embedded)
         .map(|text| text + "\n")
@@ -94,8 +103,7 @@ pub fn nao() -> Arc<RobotModel> {
             // The embedded file is part of the crate and tested; failing to parse it is a
             // build bug.
             #[allow(clippy::expect_used)]
-            super::urdf::from_urdf_str(NAO_URDF, "<embedded nao>")
-                .expect("the embedded Nao URDF is valid (tested)")
+            parse_nao_urdf().expect("the embedded Nao URDF is valid (tested)")
         }))
     })
     .clone()

@@ -216,6 +216,7 @@ pub fn build_torque_table(
     settings: &StaticsSettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<TorqueTable> {
+    settings.validate(&model.robot)?;
     build(model, grid, settings, progress, None)
 }
 
@@ -232,12 +233,12 @@ pub fn build_torque_table_to_binary(
     progress: &(dyn Fn(usize) + Sync),
     path: &Path,
 ) -> Result<TorqueTable> {
+    settings.validate(&model.robot)?;
     if !POSITIONED_WRITES {
-        let table = build_torque_table(model, grid, settings, progress)?;
+        let table = build(model, grid, settings, progress, None)?;
         table.write_binary(path)?;
         return Ok(table);
     }
-    settings.validate(&model.robot)?;
     let file = BinaryTableFile::create(path, &layout(model, grid))?;
     let table = build(model, grid, settings, progress, Some(&file))?;
     file.finish(&table)?;
@@ -261,6 +262,7 @@ fn layout(model: &CrawlModel, grid: &Grid3) -> TorqueTable {
     }
 }
 
+/// The table, its settings already checked; each finished row's values go to `file` if given.
 fn build(
     model: &CrawlModel,
     grid: &Grid3,
@@ -268,7 +270,6 @@ fn build(
     progress: &(dyn Fn(usize) + Sync),
     file: Option<&BinaryTableFile>,
 ) -> Result<TorqueTable> {
-    settings.validate(&model.robot)?;
     let mut table = layout(model, grid);
     table.validate_layout()?;
     let actuated: Vec<usize> = model

@@ -225,6 +225,19 @@ fn dot_6(a: &[f64; BASE_DOF], b: &[f64; BASE_DOF]) -> f64 {
     (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
+/// `target -= sum_j weights[j] columns[j]`.
+fn subtract_combination(
+    target: &mut [f64; BASE_DOF],
+    columns: &[[f64; BASE_DOF]],
+    weights: &[f64],
+) {
+    for (column, weight) in columns.iter().zip(weights) {
+        for (t, c) in target.iter_mut().zip(column) {
+            *t -= c * weight;
+        }
+    }
+}
+
 /// In-place lower Cholesky factor of a 6 x 6 matrix given by its lower triangle; false if a
 /// pivot is not positive and finite.
 fn cholesky_6(a: &mut [[f64; BASE_DOF]; BASE_DOF]) -> bool {
@@ -506,11 +519,7 @@ pub(super) fn solve_reduced(
         forward(kk, k, s, e, y);
     }
     let mut lambda = problem.rhs;
-    for (wj, yj) in w.iter().zip(y.iter()) {
-        for i in 0..BASE_DOF {
-            lambda[i] -= wj[i] * yj;
-        }
-    }
+    subtract_combination(&mut lambda, w, y);
     solve_6(&schur, &mut lambda);
     for (yj, wj) in y.iter_mut().zip(w.iter()) {
         *yj += dot_6(wj, &lambda);
@@ -520,11 +529,7 @@ pub(super) fn solve_reduced(
     }
     // One step of refinement on the balance: y += K^{-1} X^T S^{-1} (b - X y).
     let mut residual = problem.rhs;
-    for (xj, yj) in x.iter().zip(y.iter()) {
-        for i in 0..BASE_DOF {
-            residual[i] -= xj[i] * yj;
-        }
-    }
+    subtract_combination(&mut residual, x, y);
     solve_6(&schur, &mut residual);
     for (l, r) in lambda.iter_mut().zip(&residual) {
         *l += r;

@@ -356,6 +356,12 @@ impl BinaryTableFile {
         Ok(this)
     }
 
+    /// Where pose `index`'s values start in the file (the end of the values for the pose
+    /// count): after the prefix and one status byte per pose.
+    fn values_offset(&self, index: usize) -> u64 {
+        (self.prefix.len() + self.poses + 8 * self.per_pose * index) as u64
+    }
+
     /// Appends `pose`'s values to `buffer`, in the file's form, for [`Self::write_values`].
     pub(crate) fn push_pose_values(&self, pose: &PoseRecord, buffer: &mut Vec<u8>) -> Result<()> {
         if value_count(pose) != self.per_pose {
@@ -385,8 +391,7 @@ impl BinaryTableFile {
                 actual: bytes.len(),
             });
         }
-        let offset = (self.prefix.len() + self.poses + pose_bytes * first) as u64;
-        write_all_at(&self.file, bytes, offset)
+        write_all_at(&self.file, bytes, self.values_offset(first))
             .map_err(|e| Error::io("writing", &self.temporary, e))?;
         self.written
             .fetch_add(count, std::sync::atomic::Ordering::Relaxed);
@@ -413,10 +418,9 @@ impl BinaryTableFile {
         }
         let statuses: Vec<u8> = table.poses.iter().map(|p| status_code(p.status)).collect();
         let violations = violations_section(&table.poses);
-        let values_end = self.prefix.len() + self.poses + 8 * self.per_pose * self.poses;
         let io = |e| Error::io("writing", &self.temporary, e);
         write_all_at(&self.file, &statuses, self.prefix.len() as u64).map_err(io)?;
-        write_all_at(&self.file, &violations, values_end as u64).map_err(io)?;
+        write_all_at(&self.file, &violations, self.values_offset(self.poses)).map_err(io)?;
         self.file
             .sync_all()
             .map_err(|e| Error::io("syncing", &self.temporary, e))?;
